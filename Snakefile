@@ -1,0 +1,27 @@
+# roadtex: road texture measurements to simulation-ready roads (see README.md).
+# Layout: config and schema validation here, rules per stage in workflow/rules/,
+# thin entry points in scripts/, all logic in the roadtex package.
+
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/campaign.smk"
+include: "workflow/rules/road.smk"
+
+
+rule all:
+    input:
+        road_targets(),
+        "results/tables/road_summary.csv",
+        "results/tables/road_summary.md",
+        validation_targets(),
+    default_target: True

@@ -1,0 +1,65 @@
+# The full study on the embedded virtual test site. Every key is described (with units
+# and defaults) in workflow/schemas/config.schema.yaml.
+seed: 20240613
+
+campaign:
+  # A folder holding campaign.yaml (docs/campaign.md). null: generate the virtual site
+  # into results/campaign/ from the parameters below.
+  path: null
+  name: virtual_belgian_site
+  paving:
+    sett_length_mm: 130
+    sett_width_mm: 130
+    sett_size_sd_mm: 8
+    joint_width_mm: [10, 25]
+    position_jitter_mm: 3
+    rotation_sd_deg: 2.0
+    crown_mm: 6
+    crown_sd_mm: 2
+    tilt_sd_deg: 1.5
+    height_offset_sd_mm: 3
+    arris_radius_mm: 8
+    joint_depth_mm: 15
+    joint_fill_rms_mm: 2
+  unevenness:
+    iso_class: D
+    gd0_m3: 6.0e-4
+    waviness: 2.0
+    grid_step_mm: 25
+    max_frequency_cpm: 4.0
+  textures:
+    granite: {rms_mm: 0.25, hurst: 0.8, rolloff_wavelength_mm: 10, cutoff_wavelength_mm: 0.01}
+    concrete: {rms_mm: 0.12, hurst: 0.8, rolloff_wavelength_mm: 5, cutoff_wavelength_mm: 0.01}
+    ramp_plate: {rms_mm: 0.005, hurst: 0.8, rolloff_wavelength_mm: 5, cutoff_wavelength_mm: 0.05}
+    floor: {rms_mm: 0.3, hurst: 0.8, rolloff_wavelength_mm: 20, cutoff_wavelength_mm: 0.05}
+  qc_track: {length_m: 5.0, width_m: 0.5}
+  trailer_block:
+    width_m: 0.5
+    block_length_m: 1.0
+    block_height_mm: 60
+    ramp_angle_deg: 8.0
+    approach_m: 0.3
+    replica_keeps_unevenness: true
+  concrete_block: {length_m: 0.25, width_m: 0.25, tilt_sd_deg: 0.2}
+  profilometer:
+    sections: [qc_track, trailer_block]
+    dx_mm: 1.0
+    noise_rms_mm: 0.05
+    dropout_slope_deg: 60
+    dropout_probability: 0.3
+
+road:
+  sections: null
+  resolutions_mm: [5, 10, 15]
+  subsample_method: block_average
+  block_min_valid_fraction: 0.5
+  psd:
+    segment_length_m: 2.5
+    window: hann
+    iso_band_cpm: [0.011, 2.83]
+    radial_bins: 60
+  iri:
+    speed_kmh: 80.0
+    max_gap_mm: 20
+  crg:
+    fill_holes: true

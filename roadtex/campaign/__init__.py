@@ -1,0 +1,1 @@
+"""The campaign: manifest, layout and validation (the contract between instruments and processing)."""

@@ -1,0 +1,84 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: roadtex campaign manifest (campaign.yaml)
+description: >
+  Names every measurement file of a campaign, its instrument, units and
+  metadata. Paths are relative to the folder holding campaign.yaml.
+  See docs/campaign.md.
+type: object
+required: [schema_version, campaign, sections, measurements]
+additionalProperties: false
+properties:
+  schema_version:
+    description: Version of this manifest format.
+    const: 1
+  campaign:
+    type: object
+    required: [name]
+    additionalProperties: false
+    properties:
+      name: {type: string, minLength: 1, description: Short name of the campaign.}
+      description: {type: string}
+      site: {type: string, description: Where the measurements were taken.}
+      date: {type: string, description: Date of the campaign (ISO 8601).}
+      generated_by:
+        type: string
+        description: Set by the virtual test site; absent for real measurements.
+  sections:
+    description: Measured stretches of road or blocks, by name.
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties:
+      type: object
+      required: [kind, length_m, width_m]
+      additionalProperties: false
+      properties:
+        kind:
+          description: What the section is.
+          enum: [road, paving, paving_block_with_ramps, flat_concrete]
+        surface: {type: string, description: Main surface material.}
+        length_m: {type: number, exclusiveMinimum: 0}
+        width_m: {type: number, exclusiveMinimum: 0}
+        segments:
+          description: Known stretches along the section (ramps, block, approach), in section x.
+          type: array
+          items:
+            type: object
+            required: [name, x_start_m, x_end_m, surface]
+            additionalProperties: false
+            properties:
+              name: {type: string, minLength: 1}
+              x_start_m: {type: number}
+              x_end_m: {type: number}
+              surface: {type: string, minLength: 1}
+  measurements:
+    type: array
+    minItems: 1
+    items:
+      type: object
+      required: [id, instrument, section, file, format, units]
+      additionalProperties: false
+      properties:
+        id: {type: string, pattern: "^[A-Za-z0-9_.-]+$"}
+        instrument:
+          description: >
+            profilometer: a road height map at regular steps (a road scanner,
+            or any road a user already has as OpenCRG or roadtex NPZ).
+          enum: [profilometer]
+        section: {type: string}
+        file: {type: string, minLength: 1, description: Path relative to the campaign folder.}
+        format:
+          description: opencrg (ASAM OpenCRG, any of KRBI/KDBI/LRFI/LDFI) or roadtex_npz (docs/formats.md).
+          enum: [opencrg, roadtex_npz]
+        units:
+          type: object
+          required: [length, height]
+          additionalProperties: false
+          properties:
+            length: {const: m, description: OpenCRG and roadtex NPZ carry metres.}
+            height: {const: m}
+        dx_mm: {type: number, exclusiveMinimum: 0, description: Along-track sampling step.}
+        dy_mm: {type: number, exclusiveMinimum: 0, description: Lateral sampling step.}
+        metadata:
+          type: object
+          description: Free instrument metadata (model, noise, operator...).

@@ -1,0 +1,151 @@
+"""Reading and validating a campaign manifest (``campaign.yaml``).
+
+A campaign is a folder holding ``campaign.yaml`` and the measurement files it
+names (see docs/campaign.md). Processing reads a campaign only through
+:func:`load_campaign`, which validates the manifest against
+``campaign.schema.yaml`` and checks every named file exists. A generated
+campaign also holds a ``truth/`` folder; manifests may not point into it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+from roadtex.errors import InputError
+
+MANIFEST = "campaign.yaml"
+# Generated campaigns keep their ground truth in this folder; processing never reads it.
+TRUTH_DIR = "truth"
+
+
+@dataclasses.dataclass(frozen=True)
+class Measurement:
+    id: str
+    instrument: str
+    section: str
+    path: Path
+    format: str
+    units: dict
+    dx_mm: float | None
+    dy_mm: float | None
+    metadata: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class Campaign:
+    root: Path
+    name: str
+    sections: dict
+    measurements: tuple[Measurement, ...]
+    info: dict
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / MANIFEST
+
+    def by_instrument(self, instrument: str, section: str | None = None) -> list[Measurement]:
+        return [m for m in self.measurements
+                if m.instrument == instrument and (section is None or m.section == section)]
+
+    def road_measurement(self, section: str) -> Measurement:
+        """The road height measurement of a section (exactly one is allowed)."""
+        found = self.by_instrument("profilometer", section)
+        if len(found) != 1:
+            raise InputError(self.manifest_path, f"measurements[section={section}]",
+                             f"expected exactly one profilometer measurement for section {section!r}, found {len(found)}")
+        return found[0]
+
+    def road_sections(self) -> list[str]:
+        """Sections that have a road height measurement, in manifest order."""
+        seen = []
+        for m in self.measurements:
+            if m.instrument == "profilometer" and m.section not in seen:
+                seen.append(m.section)
+        return seen
+
+
+def _schema() -> dict:
+    text = resources.files("roadtex.campaign").joinpath("campaign.schema.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+def _field(error: jsonschema.ValidationError) -> str:
+    path = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.absolute_path)
+    return path.lstrip(".") or "(top level)"
+
+
+def validate_manifest(data, path: Path) -> None:
+    """Validate parsed manifest data; raise InputError naming the first bad field."""
+    validator = jsonschema.Draft202012Validator(_schema())
+    errors = sorted(validator.iter_errors(data), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if errors:
+        err = errors[0]
+        raise InputError(path, _field(err), err.message)
+
+
+def load_campaign(root: str | Path, check_files: bool = True) -> Campaign:
+    """Load and validate the campaign in folder ``root``.
+
+    Parameters
+    ----------
+    root : path-like
+        The campaign folder (holding ``campaign.yaml``).
+    check_files : bool
+        Also require every named measurement file to exist.
+
+    Raises
+    ------
+    InputError
+        Missing manifest, YAML syntax error, schema violation (naming the
+        field), a measurement naming an unknown section, duplicate ids, a file
+        that does not exist or lies in ``truth/``.
+    """
+    root = Path(root)
+    path = root / MANIFEST
+    if not path.is_file():
+        raise InputError(path, "file", f"campaign manifest not found (expected {MANIFEST} in {root})")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise InputError(path, "file", f"is not valid YAML: {exc}") from exc
+    validate_manifest(data, path)
+    sections = data["sections"]
+    seen = set()
+    measurements = []
+    for i, m in enumerate(data["measurements"]):
+        where = f"measurements[{i}]"
+        if m["id"] in seen:
+            raise InputError(path, f"{where}.id", f"duplicate measurement id {m['id']!r}")
+        seen.add(m["id"])
+        if m["section"] not in sections:
+            raise InputError(path, f"{where}.section",
+                             f"unknown section {m['section']!r}; sections are {sorted(sections)}")
+        file = (root / m["file"])
+        rel = Path(m["file"])
+        if rel.parts and rel.parts[0] == TRUTH_DIR:
+            raise InputError(path, f"{where}.file", f"points into {TRUTH_DIR}/, which processing must never read")
+        if check_files and not file.is_file():
+            raise InputError(path, f"{where}.file", f"measurement file {file} does not exist")
+        measurements.append(Measurement(
+            id=m["id"], instrument=m["instrument"], section=m["section"], path=file, format=m["format"],
+            units=dict(m["units"]), dx_mm=m.get("dx_mm"), dy_mm=m.get("dy_mm"), metadata=dict(m.get("metadata", {})),
+        ))
+    for name, sec in sections.items():
+        for j, seg in enumerate(sec.get("segments", [])):
+            if seg["x_end_m"] <= seg["x_start_m"]:
+                raise InputError(path, f"sections.{name}.segments[{j}]", "x_end_m must be greater than x_start_m")
+    return Campaign(root=root, name=data["campaign"]["name"], sections=sections,
+                    measurements=tuple(measurements), info=dict(data["campaign"]))
+
+
+def write_manifest(data: dict, root: str | Path) -> Path:
+    """Validate and write a manifest (used by campaign generators and tests)."""
+    path = Path(root) / MANIFEST
+    validate_manifest(data, path)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path

@@ -1,0 +1,1 @@
+"""Road surfaces: grids, readers and writers, subsampling, spectra and ride indices."""

@@ -1,0 +1,93 @@
+"""Road metrics of one grid: along-track PSD, radial 2-D PSD, ISO 8608 class, IRI, rms height."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from roadtex.surface import iri as iri_mod
+from roadtex.surface import iso8608
+from roadtex.surface.grid import RoadGrid
+from roadtex.surface.psd import area_psd_radial, profile_psd
+
+
+def detrended_rms(z: np.ndarray, dx: float, dy: float) -> float:
+    """Rms height about the least-squares plane of the valid nodes, in metres."""
+    ix, iy = np.nonzero(np.isfinite(z))
+    a = np.column_stack([np.ones(ix.size), ix * dx, iy * dy])
+    coef, *_ = np.linalg.lstsq(a, z[ix, iy], rcond=None)
+    return float(np.sqrt(np.mean((z[ix, iy] - a @ coef) ** 2)))
+
+
+def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """PSD tables and a metrics dict for one road grid.
+
+    Parameters
+    ----------
+    grid : RoadGrid
+    psd_cfg : dict
+        ``segment_length_m`` (None = whole profile), ``window``,
+        ``iso_band_cpm``, ``radial_bins``.
+    iri_cfg : dict
+        ``speed_kmh``, ``max_gap_mm``.
+
+    Returns
+    -------
+    psd : DataFrame
+        ``n_cpm``, ``gd_m3``: one-sided along-track displacement PSD averaged
+        over lanes (Welch), sum(gd) * dn = height variance.
+    psd2d : DataFrame
+        ``q_radpm``, ``c_m4``: radially averaged isotropic PSD (Persson),
+        h_rms^2 = 2 pi * integral q C dq.
+    metrics : dict
+        JSON-ready summary (see docs/road.md).
+    """
+    seg = psd_cfg.get("segment_length_m")
+    # A Welch segment cannot be longer than the road; fall back to the whole profile.
+    if seg is not None and seg >= grid.length:
+        seg = None
+    n, g, info = profile_psd(grid.z, grid.dx, segment_length=seg, window=psd_cfg["window"])
+    try:
+        cls = iso8608.classify_profile_psd(n, g, band_cpm=tuple(psd_cfg["iso_band_cpm"]))
+        iso_note = ""
+    except ValueError as exc:
+        # A road too short for the ISO band is still a road: report it unclassified, say why.
+        cls = {"gd0_m3": None, "iso_class": None, "waviness": None, "gd0_free_m3": None,
+               "band_cpm": (None, None), "n_points": 0}
+        iso_note = str(exc)
+    q, c, info2 = area_psd_radial(grid.z, grid.dx, grid.dy, window=psd_cfg["window"],
+                                  nbins=psd_cfg["radial_bins"], spacing="log")
+    lanes = iri_mod.iri_lanes(grid.z, grid.dx, max_gap_m=iri_cfg["max_gap_mm"] * 1e-3,
+                              speed_kmh=iri_cfg["speed_kmh"])
+    valid_iri = lanes[np.isfinite(lanes)]
+    metrics = {
+        "section": grid.meta.get("section"),
+        "source": grid.meta.get("source"),
+        "subsample_method": grid.meta.get("subsample_method", "none"),
+        "dx_mm": grid.dx * 1e3,
+        "dy_mm": grid.dy * 1e3,
+        "nx": grid.shape[0],
+        "ny": grid.shape[1],
+        "length_m": grid.length,
+        "width_m": grid.width,
+        "missing_fraction": grid.missing_fraction,
+        "modelled_fraction": grid.modelled_fraction,
+        "rms_height_mm": detrended_rms(grid.z, grid.dx, grid.dy) * 1e3,
+        "gd0_m3": cls["gd0_m3"],
+        "iso_class": cls["iso_class"],
+        "waviness": cls["waviness"],
+        "gd0_free_m3": cls["gd0_free_m3"],
+        "iso_band_cpm": list(cls["band_cpm"]),
+        "iso_fit_points": cls["n_points"],
+        "iso_note": iso_note,
+        "psd_segment_length_m": seg,
+        "psd_lanes_used": info["lanes_used"],
+        "iri_speed_kmh": iri_cfg["speed_kmh"],
+        "iri_mean_m_per_km": float(valid_iri.mean()) if valid_iri.size else None,
+        "iri_min_m_per_km": float(valid_iri.min()) if valid_iri.size else None,
+        "iri_max_m_per_km": float(valid_iri.max()) if valid_iri.size else None,
+        "iri_lanes_used": int(valid_iri.size),
+        "iri_short_profile": bool(grid.length < iri_mod.GOLDEN_CAR.init_length_m),
+        "h_rms_2d_mm": float(np.sqrt(info2["h_rms2_m2"]) * 1e3),
+    }
+    return (pd.DataFrame({"n_cpm": n, "gd_m3": g}), pd.DataFrame({"q_radpm": q, "c_m4": c}), metrics)

@@ -1,0 +1,1 @@
+"""Validation against a generated campaign's ground truth (validation rules and tests only)."""

@@ -1,0 +1,166 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: roadtex study configuration
+description: >
+  Every key of config/config.yaml. Lengths carry their unit in the key name
+  (_m, _mm), frequencies in cycles per metre (_cpm), speeds in km/h (_kmh).
+  Defaults are those of the full study.
+type: object
+additionalProperties: false
+required: [seed, campaign, road]
+properties:
+  seed:
+    type: integer
+    minimum: 0
+    default: 20240613
+    description: Master seed of everything random (virtual site, instruments).
+
+  campaign:
+    type: object
+    additionalProperties: false
+    required: [path]
+    properties:
+      path:
+        type: [string, "null"]
+        default: null
+        description: >
+          Folder of a campaign to process (holding campaign.yaml, docs/campaign.md),
+          relative to the working directory. null generates the virtual test site
+          into results/campaign/ from the keys below, which are then the only ones used.
+      name: {type: string, default: virtual_belgian_site, description: Name written into the generated manifest.}
+      paving:
+        type: object
+        description: Belgian paving geometry (granite setts in staggered rows across the track).
+        additionalProperties: false
+        properties:
+          sett_length_mm: {type: number, exclusiveMinimum: 0, default: 130, description: Mean sett length along the track.}
+          sett_width_mm: {type: number, exclusiveMinimum: 0, default: 130, description: Mean sett width across the track.}
+          sett_size_sd_mm: {type: number, minimum: 0, default: 8, description: Standard deviation of sett length and width.}
+          joint_width_mm:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [10, 25]
+            description: Range [min, max] of joint widths (uniform).
+          position_jitter_mm: {type: number, minimum: 0, default: 3, description: Uniform +- jitter of sett centres.}
+          rotation_sd_deg: {type: number, minimum: 0, default: 2.0, description: Standard deviation of sett rotation about z.}
+          crown_mm: {type: number, minimum: 0, default: 6, description: Mean crown height of a sett top (centre above edges).}
+          crown_sd_mm: {type: number, minimum: 0, default: 2, description: Standard deviation of crown height.}
+          tilt_sd_deg: {type: number, minimum: 0, default: 1.5, description: Standard deviation of sett-top tilt in x and y.}
+          height_offset_sd_mm: {type: number, minimum: 0, default: 3, description: Standard deviation of sett height offsets.}
+          arris_radius_mm: {type: number, exclusiveMinimum: 0, default: 8, description: Radius of the worn, rounded sett edges.}
+          joint_depth_mm: {type: number, exclusiveMinimum: 0, default: 15, description: Depth of the joint fill below the nominal sett-top plane.}
+          joint_fill_rms_mm: {type: number, minimum: 0, default: 2, description: Roughness of the grit in the joints.}
+      unevenness:
+        type: object
+        description: Long-wave unevenness added to the paving (isotropic field with an ISO 8608 profile PSD).
+        additionalProperties: false
+        properties:
+          iso_class: {enum: [A, B, C, D, E, F, G, H], default: D, description: ISO 8608 class whose geometric-mean Gd(n0) sets the unevenness.}
+          gd0_m3: {type: [number, "null"], exclusiveMinimum: 0, default: 6.0e-4, description: "Gd(n0) of the unevenness in m^3, overriding iso_class when given. The default (lower half of class D) leaves room for the setts and joints, whose own short-wave content lifts the measured profile PSD; the measured class of the default paving is D (tests/test_site.py)."}
+          waviness: {type: number, exclusiveMinimum: 0, default: 2.0, description: Exponent w of Gd(n) = Gd(n0) (n/n0)^-w.}
+          grid_step_mm: {type: number, exclusiveMinimum: 0, default: 25, description: Step of the coarse grid the field is synthesised on.}
+          max_frequency_cpm: {type: number, exclusiveMinimum: 0, default: 4.0, description: Highest spatial frequency of the unevenness (the setts make the rest).}
+      textures:
+        type: object
+        description: Self-affine micro textures (isotropic PSD with a roll-off plateau; Persson convention).
+        additionalProperties: false
+        properties:
+          granite: {$ref: "#/$defs/texture"}
+          concrete: {$ref: "#/$defs/texture"}
+          ramp_plate: {$ref: "#/$defs/texture"}
+          floor: {$ref: "#/$defs/texture"}
+      qc_track:
+        type: object
+        description: The quarter-car track of Belgian paving.
+        additionalProperties: false
+        properties:
+          length_m: {type: number, exclusiveMinimum: 0, default: 5.0}
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.5}
+      trailer_block:
+        type: object
+        description: The 1 m paving replica block with smooth on and off ramps for the trailer.
+        additionalProperties: false
+        properties:
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.5}
+          block_length_m: {type: number, exclusiveMinimum: 0, default: 1.0}
+          block_height_mm: {type: number, exclusiveMinimum: 0, default: 60, description: Height of the block's nominal sett-top plane above the floor.}
+          ramp_angle_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 10, default: 8.0, description: Ramp angle (the thesis's ramps were under 10 degrees).}
+          approach_m: {type: number, minimum: 0, default: 0.3, description: Flat floor before the on-ramp and after the off-ramp.}
+          replica_keeps_unevenness: {type: boolean, default: true, description: The cast keeps the long-wave unevenness of the moulded stretch.}
+      concrete_block:
+        type: object
+        description: The flat concrete block of the friction tests.
+        additionalProperties: false
+        properties:
+          length_m: {type: number, exclusiveMinimum: 0, default: 0.25}
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.25}
+          tilt_sd_deg: {type: number, minimum: 0, default: 0.2, description: Standard deviation of the block's tilt on the table.}
+      profilometer:
+        type: object
+        description: Virtual road profilometer writing OpenCRG scans.
+        additionalProperties: false
+        properties:
+          sections:
+            type: array
+            items: {enum: [qc_track, trailer_block, concrete_block]}
+            minItems: 1
+            uniqueItems: true
+            default: [qc_track, trailer_block]
+          dx_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Scan step in both directions.}
+          noise_rms_mm: {type: number, minimum: 0, default: 0.05, description: White height noise.}
+          dropout_slope_deg: {type: number, minimum: 0, maximum: 90, default: 60, description: Surfaces steeper than this may return no height.}
+          dropout_probability: {type: number, minimum: 0, maximum: 1, default: 0.3, description: Probability of a dropout on such a surface.}
+
+  road:
+    type: object
+    additionalProperties: false
+    properties:
+      sections:
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+        description: Sections to process; null means every section with a road measurement.
+      resolutions_mm:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [5, 10, 15]
+        description: Coarser grid steps to subsample to (integer multiples of the measured step); each is its own job.
+      subsample_method: {enum: [decimate, block_average], default: block_average, description: How coarser grids are made (docs/road.md).}
+      block_min_valid_fraction: {type: number, minimum: 0, maximum: 1, default: 0.5, description: block_average leaves a hole where fewer cells are valid.}
+      psd:
+        type: object
+        additionalProperties: false
+        properties:
+          segment_length_m: {type: [number, "null"], exclusiveMinimum: 0, default: 2.5, description: Welch segment length of the along-track PSD (null = whole profile).}
+          window: {enum: [hann, boxcar], default: hann}
+          iso_band_cpm:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.011, 2.83]
+            description: ISO 8608 fitting band in cycles/m, clipped to the frequencies the road resolves.
+          radial_bins: {type: integer, minimum: 5, default: 60, description: Log-spaced bins of the radially averaged 2-D PSD.}
+      iri:
+        type: object
+        additionalProperties: false
+        properties:
+          speed_kmh: {type: number, exclusiveMinimum: 0, default: 80.0, description: Golden-car speed (ASTM E1926 uses 80).}
+          max_gap_mm: {type: number, minimum: 0, default: 20, description: Longest hole filled by interpolation in a lane before IRI.}
+      crg:
+        type: object
+        additionalProperties: false
+        properties:
+          fill_holes: {type: boolean, default: true, description: Fill holes before OpenCRG export (simulators do not all accept NaN).}
+
+$defs:
+  texture:
+    type: object
+    additionalProperties: false
+    required: [rms_mm, hurst, rolloff_wavelength_mm, cutoff_wavelength_mm]
+    properties:
+      rms_mm: {type: number, minimum: 0, description: Root-mean-square height of the texture.}
+      hurst: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Hurst exponent.}
+      rolloff_wavelength_mm: {type: number, exclusiveMinimum: 0, description: Longest wavelength of the self-affine range.}
+      cutoff_wavelength_mm: {type: number, exclusiveMinimum: 0, description: Shortest wavelength in the texture.}
