@@ -2,12 +2,16 @@
 # Layout: config and schema validation here, rules per stage in workflow/rules/,
 # thin entry points in scripts/, all logic in the roadtex package.
 
+import os
+
 from snakemake.utils import min_version, validate
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# The full study's config sits beside this file; --configfile merges over it, so a run
+# in another working directory (-d) still starts from the complete defaults.
+configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 
 
 validate(config, "workflow/schemas/config.schema.yaml")

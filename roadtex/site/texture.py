@@ -141,22 +141,6 @@ class SelfAffineTexture:
         out = np.zeros(flat_x.size)
         if qx.size == 0 or self.c0 == 0:
             return out.reshape(x.shape)
-
-    def heights_grid(self, x: np.ndarray, y: np.ndarray, min_wavelength_m: float | None = None) -> np.ndarray:
-        """Texture on the grid ``x[:, None], y[None, :]`` (same values as :meth:`heights`).
-
-        A mode factorises over a grid, cos(qx x + qy y + p) = Re(e^{i(qx x + p)} e^{i qy y}),
-        so the whole grid is one complex matrix product: orders of magnitude cheaper than
-        evaluating every point.
-        """
-        x = np.asarray(x, dtype=np.float64).ravel()
-        y = np.asarray(y, dtype=np.float64).ravel()
-        keep = self._keep(min_wavelength_m)
-        if not keep.any() or self.c0 == 0:
-            return np.zeros((x.size, y.size))
-        a = np.exp(1j * (np.outer(x, self.qx[keep]) + self.phase[keep])) * self.amp[keep]
-        b = np.exp(1j * np.outer(y, self.qy[keep]))
-        return (a @ b.T).real
         step = max(1, _CHUNK_ELEMENTS // qx.size)
         for i in range(0, flat_x.size, step):
             arg = np.outer(flat_x[i:i + step], qx)

@@ -23,6 +23,8 @@ __all__ = [
     "CLASS_BOUNDS_M3",
     "CLASS_GEOMETRIC_MEAN_M3",
     "DEFAULT_SYNTH_BAND_CPM",
+    "DEFAULT_BINS_PER_OCTAVE",
+    "MIN_FIT_POINTS",
     "iso_psd",
     "class_from_gd0",
     "fit_gd0",

@@ -8,6 +8,7 @@ import pandas as pd
 from roadtex.surface import iri as iri_mod
 from roadtex.surface import iso8608
 from roadtex.surface.grid import RoadGrid
+from roadtex.surface.holes import fill_holes
 from roadtex.surface.psd import area_psd_radial, profile_psd
 
 
@@ -55,7 +56,10 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         cls = {"gd0_m3": None, "iso_class": None, "waviness": None, "gd0_free_m3": None,
                "band_cpm": (None, None), "n_points": 0}
         iso_note = str(exc)
-    q, c, info2 = area_psd_radial(grid.z, grid.dx, grid.dy, window=psd_cfg["window"],
+    # Scattered dropouts filled with a plane would lift the short-wave tail of the 2-D
+    # spectrum; interpolating them first keeps it (the filled fraction is reported).
+    z2d, n_filled = fill_holes(grid.z)
+    q, c, info2 = area_psd_radial(z2d, grid.dx, grid.dy, window=psd_cfg["window"],
                                   nbins=psd_cfg["radial_bins"], spacing="log")
     lanes = iri_mod.iri_lanes(grid.z, grid.dx, max_gap_m=iri_cfg["max_gap_mm"] * 1e-3,
                               speed_kmh=iri_cfg["speed_kmh"])
@@ -89,5 +93,6 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         "iri_lanes_used": int(valid_iri.size),
         "iri_short_profile": bool(grid.length < iri_mod.GOLDEN_CAR.init_length_m),
         "h_rms_2d_mm": float(np.sqrt(info2["h_rms2_m2"]) * 1e3),
+        "psd2d_filled_fraction": n_filled / grid.z.size,
     }
     return (pd.DataFrame({"n_cpm": n, "gd_m3": g}), pd.DataFrame({"q_radpm": q, "c_m4": c}), metrics)

@@ -24,7 +24,23 @@ Relation to SurfaceTopography 1.25 (verified in ``tests/test_psd.py``)
   drops the Nyquist bin.
 * 2-D: ``Topography.power_spectrum_from_area`` returns ``(2 pi)^2 * C(q)``
   with ``C`` as defined here, i.e. its ``h_rms^2 = (1/(2 pi)) * integral
-  q C_ST dq``.
+  q C_ST dq``. Bin-by-bin agreement (to 1e-9) needs the same bins and no
+  window on either side.
+
+Quirks of SurfaceTopography 1.25 met while verifying this:
+
+* ``window=None`` does not mean "no window" for a non-periodic container:
+  both spectra then apply a Hann window (radial in 2-D, unlike the
+  separable one used here). Use ``periodic=True`` or ``window="None"``
+  (the string) to switch it off.
+* Windows are power-normalised (``w * sqrt(N / sum w^2)``), like ours.
+* Explicit bin edges through ``collocation`` fail: an ndarray raises
+  "truth value of an array is ambiguous", a list a ``TypeError``.
+  ``collocation="linear"`` uses edges ``linspace(min(dqx, dqy), q_max,
+  nb_points + 1)`` with right-closed bins, so the ring at exactly the
+  fundamental is discarded.
+* The default log-binned 1-D result is a masked array with masked (empty)
+  bins at low ``q``.
 """
 
 from __future__ import annotations
@@ -150,7 +166,7 @@ def profile_psd(
     window : str or tuple or None, optional
         Any window understood by :func:`scipy.signal.get_window`; ``None`` or
         ``"boxcar"`` means no taper. Default ``"hann"``.
-    detrend : {"linear", "constant", False}, optional
+    detrend : {"linear", "constant", False, None}, optional
         Trend removed from each segment before windowing (passed to
         :func:`scipy.signal.welch`). Default ``"linear"``.
     min_valid_fraction : float, optional
@@ -257,6 +273,8 @@ def profile_psd(
 
     seg = np.vstack(segments)
     win = _window_name(window)
+    if detrend is None:
+        detrend = False
     # One welch call per segment row (noverlap=0, nperseg = row length) gives
     # the properly scaled one-sided density of each segment; averaging rows
     # ourselves lets us skip NaN segments, which welch cannot do.
@@ -273,7 +291,7 @@ def profile_psd(
     )
     G = pxx.mean(axis=0)
 
-    if detrend is False or detrend is None:
+    if detrend is False:
         seg_d = seg
     else:
         seg_d = signal.detrend(seg, axis=-1, type=detrend)
@@ -391,7 +409,11 @@ def area_psd_radial(
     multiplying by a 0/1 mask, so the mask is folded into the window's
     power correction (``mean((w m)^2)`` instead of ``mean(w^2)``); this keeps
     the level of ``C`` unbiased for a stationary surface, at the cost of
-    some extra leakage.
+    some extra leakage. Compact holes are benign; many isolated one-pixel
+    dropouts act like a random mask whose flat spectrum lifts the steep
+    high-``q`` tail (2 % scattered dropouts raise the top octave of a
+    ``q^-3`` surface by roughly 40 %), so interpolate those before calling
+    this function.
     """
     arr = np.asarray(z, dtype=float)
     if arr.ndim != 2:

@@ -1,0 +1,126 @@
+"""The virtual test site: ISO class, texture statistics, geometry and determinism."""
+
+import copy
+
+import numpy as np
+import pytest
+import yaml
+
+from roadtex.site.sections import JOINT, RAMP, STONE, build_site
+from roadtex.site.texture import SelfAffineTexture, TextureSpec
+from roadtex.surface import iso8608
+from roadtex.surface.psd import area_psd_radial, profile_psd
+from tests.conftest import REPO
+
+CFG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+SITE = CFG["campaign"]
+
+
+@pytest.fixture(scope="module")
+def site():
+    return build_site(SITE, CFG["seed"])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_default_paving_is_iso_class_d(seed):
+    # The thesis's paving is class D; ours must come out D by measurement, not by decree.
+    track = build_site(SITE, seed)["qc_track"]
+    x, y, z, _ = track.grid(0.004)
+    n, g, _ = profile_psd(z, 0.004, segment_length=2.5)
+    cls = iso8608.classify_profile_psd(n, g)
+    assert cls["iso_class"] == "D", cls
+
+
+def test_unevenness_class_is_a_parameter():
+    cfg = copy.deepcopy(SITE)
+    cfg["unevenness"]["gd0_m3"] = None
+    cfg["unevenness"]["iso_class"] = "F"
+    x, y, z, _ = build_site(cfg, 1)["qc_track"].grid(0.004)
+    n, g, _ = profile_psd(z, 0.004, segment_length=2.5)
+    assert iso8608.classify_profile_psd(n, g)["iso_class"] == "F"
+
+
+def test_grid_and_point_evaluation_agree(site):
+    # The fast grid path (one matrix product per texture) must equal point evaluation.
+    track = site["qc_track"]
+    x = np.arange(200) * 0.001 + 1.0
+    y = np.arange(60) * 0.001 - 0.03
+    xx, yy = np.meshgrid(x, y, indexing="ij")
+    from roadtex.site.sections import GridSampler
+    z_grid, _ = track.evaluate(xx, yy, 0.001, sampler=GridSampler(x, y))
+    z_pts = track.heights(xx, yy, 0.001)
+    np.testing.assert_allclose(z_grid, z_pts, atol=1e-12)
+
+
+def test_fine_patch_adds_only_the_short_wave_band(site):
+    # A 0.12 mm laser patch and the 1 mm map see the same surface: they differ on sett
+    # tops by exactly the texture band between 0.24 mm and 2 mm wavelength.
+    track = site["qc_track"]
+    rng = np.random.default_rng(5)
+    x, y = rng.uniform(0.2, 4.8, 20000), rng.uniform(-0.2, 0.2, 20000)
+    on_stone = track.labels(x, y) == STONE
+    fine = track.heights(x, y, 0.00012)
+    coarse = track.heights(x, y, 0.001)
+    d = (fine - coarse)[on_stone]
+    tex = track.surface.stone_texture
+    expected = np.sqrt(tex.band_rms(0.00024) ** 2 - tex.band_rms(0.002) ** 2)
+    assert np.std(d) == pytest.approx(expected, rel=0.1)
+
+
+def test_texture_rms_and_hurst_exponent():
+    spec = TextureSpec(rms_m=2e-4, hurst=0.7, rolloff_wavelength_m=0.01, cutoff_wavelength_m=2e-4)
+    tex = SelfAffineTexture(spec, np.random.default_rng(3))
+    dx = 1e-4
+    x = np.arange(1024) * dx
+    z = tex.heights_grid(x, x)
+    assert tex.band_rms() == pytest.approx(2e-4, rel=1e-6)
+    assert np.std(z) == pytest.approx(2e-4, rel=0.25)
+    q, c, _ = area_psd_radial(z, dx, window="hann", nbins=40, spacing="log")
+    band = (q > 2 * np.pi / 0.004) & (q < 2 * np.pi / 0.0008)
+    slope = np.polyfit(np.log(q[band]), np.log(c[band]), 1)[0]
+    assert slope == pytest.approx(-2 * (1 + spec.hurst), abs=0.25)
+
+
+def test_paving_geometry(site):
+    track = site["qc_track"]
+    x = np.arange(0.0, 5.0, 0.0005)
+    fractions, runs = [], []
+    for yl in np.linspace(-0.2, 0.2, 9):
+        lab = track.labels(x, np.full_like(x, yl))
+        fractions.append(np.mean(lab == JOINT))
+        edges = np.flatnonzero(np.diff(np.r_[0, (lab == JOINT).astype(int), 0]))
+        lengths = (edges[1::2] - edges[::2]) * 0.0005
+        runs += list(lengths[lengths < 0.06])  # across-track joints only
+    # joints 10-25 mm between setts of about 130 mm cover 1 - (130 / 147.5)^2 = 22 % of the area
+    assert 0.17 < np.mean(fractions) < 0.28
+    assert 0.008 < np.median(runs) < 0.027
+    # the tyre bridges the joints: they are much narrower than the ~0.2 m contact length
+    assert np.percentile(runs, 99) < 0.035
+
+
+def test_trailer_block_ramps_are_under_ten_degrees(site):
+    tb = site["trailer_block"]
+    x, y, z, lab = tb.grid(0.002)
+    for seg in ("on_ramp", "off_ramp"):
+        s = next(s for s in tb.segments if s.name == seg)
+        sel = (x > s.x_start_m + 0.01) & (x < s.x_end_m - 0.01)
+        slope = np.abs(np.polyfit(x[sel], z[sel].mean(axis=1), 1)[0])
+        assert np.degrees(np.arctan(slope)) == pytest.approx(SITE["trailer_block"]["ramp_angle_deg"], abs=0.3)
+        assert np.degrees(np.arctan(slope)) < 10
+        assert (lab[sel] == RAMP).all()
+    assert s.x_end_m < tb.length_m
+
+
+def test_concrete_block_is_flat_and_finely_textured(site):
+    cb = site["concrete_block"]
+    x = np.arange(0, 0.05, 0.0001)
+    z = cb.texture.heights_grid(x, x, 0.0002)
+    assert 0.05e-3 < np.std(z) < 0.2e-3
+
+
+def test_site_is_deterministic():
+    a = build_site(SITE, 7)["qc_track"].heights(np.array([1.0, 2.0]), np.array([0.0, 0.1]), 0.001)
+    b = build_site(SITE, 7)["qc_track"].heights(np.array([1.0, 2.0]), np.array([0.0, 0.1]), 0.001)
+    c = build_site(SITE, 8)["qc_track"].heights(np.array([1.0, 2.0]), np.array([0.0, 0.1]), 0.001)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)

@@ -1,0 +1,118 @@
+"""End to end: the test config through snakemake -j2, a re-run that does nothing, the same
+processing on a campaign copy without truth/, and the real OpenCRG road through every road rule."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from roadtex.surface.crg import read_crg
+from roadtex.surface.grid import load_npz
+from tests.conftest import REAL_CRG, REPO
+
+pytestmark = pytest.mark.workflow
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
+
+
+def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(workdir), *args], capture_output=True, text=True, cwd=workdir)
+    if proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-6000:]}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    work = tmp_path_factory.mktemp("generated")
+    snakemake(work, "-j2", "--configfile", str(REPO / "config" / "test.yaml"))
+    return work
+
+
+def test_artefacts(generated):
+    r = generated / "results"
+    table = pd.read_csv(r / "tables" / "road_summary.csv")
+    assert set(table["section"]) == {"qc_track", "trailer_block"}
+    assert sorted(table["dx_mm"].unique()) == [1, 5, 10]
+    assert {"rms_height_mm", "gd0_m3", "iso_class", "iri_m_per_km", "missing_fraction"} <= set(table.columns)
+    assert (table["rms_height_mm"] > 1).all() and (table["iri_m_per_km"] > 0).all()
+    assert (r / "tables" / "road_summary.md").read_text().startswith("# Road summary")
+    for section in ("qc_track", "trailer_block"):
+        for res in ("1", "5", "10"):
+            grid = load_npz(r / "road" / section / f"grid_{res}mm.npz")
+            assert grid.dx == pytest.approx(float(res) * 1e-3)
+            crg = read_crg(r / "road" / section / f"road_{res}mm.crg")
+            assert crg.shape == grid.shape and not np.isnan(crg.z).any()
+            m = json.loads((r / "road" / section / f"metrics_{res}mm.json").read_text())
+            assert m["dx_mm"] == pytest.approx(float(res))
+            png = r / "figures" / f"road_{section}_{res}mm.png"
+            assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+        # the 1 mm road is the scan: its error against the truth is the scanner noise
+        v = json.loads((r / "validation" / f"road_{section}.json").read_text())
+        assert v["rms_error_mm"] == pytest.approx(0.05, rel=0.1)
+        assert abs(v["bias_mm"]) < 0.01
+
+
+def test_second_run_has_nothing_to_do(generated):
+    proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+
+def test_processing_never_needs_truth(generated, tmp_path):
+    # The same campaign without truth/, given as a user's campaign: nothing is generated,
+    # nothing is validated, and the road products are the same.
+    user = tmp_path / "user_campaign"
+    shutil.copytree(generated / "results" / "campaign", user, ignore=shutil.ignore_patterns("truth", ".*"))
+    before = {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
+    work = tmp_path / "work"
+    work.mkdir()
+    cfg = work / "user.yaml"
+    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
+    proc = snakemake(work, "-j2", "--configfile", str(REPO / "config" / "test.yaml"), str(cfg))
+    assert "generate_campaign" not in proc.stdout + proc.stderr
+    assert not (work / "results" / "validation").exists()
+    a = pd.read_csv(generated / "results" / "tables" / "road_summary.csv")
+    b = pd.read_csv(work / "results" / "tables" / "road_summary.csv")
+    pd.testing.assert_frame_equal(a, b)
+    for res in ("1", "10"):
+        ga = load_npz(generated / "results" / "road" / "qc_track" / f"grid_{res}mm.npz")
+        gb = load_npz(work / "results" / "road" / "qc_track" / f"grid_{res}mm.npz")
+        np.testing.assert_array_equal(ga.z, gb.z)
+    # nothing the user provided is modified
+    assert before == {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
+
+
+def test_bad_user_campaign_fails_before_any_job(tmp_path):
+    user = tmp_path / "c"
+    user.mkdir()
+    (user / "campaign.yaml").write_text("schema_version: 1\ncampaign: {name: x}\nsections: {}\nmeasurements: []\n")
+    cfg = tmp_path / "user.yaml"
+    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--configfile", str(cfg)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode != 0
+    out = proc.stdout + proc.stderr
+    assert "invalid campaign" in out and str(user / "campaign.yaml") in out and "should be non-empty" in out
+    assert not (tmp_path / "results").exists()
+
+
+def test_real_opencrg_road_through_all_road_rules(tmp_path):
+    if not REAL_CRG.is_file():
+        pytest.skip(f"real OpenCRG road not found at {REAL_CRG} (the project's shared/ folder must sit beside the clone)")
+    cfg = yaml.safe_load((REPO / "config" / "real_belgian_block.yaml").read_text())
+    cfg["campaign"]["path"] = str(REPO / cfg["campaign"]["path"])
+    (tmp_path / "real.yaml").write_text(yaml.safe_dump(cfg))
+    snakemake(tmp_path, "-j2", "--configfile", str(tmp_path / "real.yaml"))
+    table = pd.read_csv(tmp_path / "results" / "tables" / "road_summary.csv")
+    assert list(table["dx_mm"]) == [10, 20, 30]
+    assert (table["section"] == "belgian_block").all()
+    # a real Belgian block is far rougher than a smooth road: class E or rougher
+    assert set(table["iso_class"]) <= set("EFGH")
+    assert not (tmp_path / "results" / "validation").exists()
