@@ -23,9 +23,9 @@ include: "workflow/rules/road.smk"
 
 
 rule all:
+    default_target: True
     input:
         road_targets(),
         "results/tables/road_summary.csv",
         "results/tables/road_summary.md",
         validation_targets(),
-    default_target: True

@@ -19,6 +19,8 @@ from scipy.spatial import cKDTree
 # Candidate setts tested per point: with staggered rows and random sizes the sett holding
 # a point is not always the one with the nearest centre, but always among the few nearest.
 _CANDIDATES = 6
+# Points per evaluation chunk: bounds the temporaries (about 30 arrays of this length).
+_CHUNK_POINTS = 250_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,6 +117,14 @@ class PavingLayout:
         """
         x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
         px, py = x.ravel(), y.ravel()
+        top = np.full(px.size, np.nan)
+        index = np.full(px.size, -1, dtype=np.int64)
+        for i in range(0, px.size, _CHUNK_POINTS):
+            sl = slice(i, i + _CHUNK_POINTS)
+            top[sl], index[sl] = self._evaluate_flat(px[sl], py[sl])
+        return top.reshape(x.shape), index.reshape(x.shape)
+
+    def _evaluate_flat(self, px, py):
         _, cand = self._tree.query(np.column_stack([px, py]), k=_CANDIDATES)
         top = np.full(px.size, np.nan)
         index = np.full(px.size, -1, dtype=np.int64)
@@ -138,4 +148,4 @@ class PavingLayout:
             better = inside & (np.isnan(top) | (h > top))
             top[better] = h[better]
             index[better] = i[better]
-        return top.reshape(x.shape), index.reshape(x.shape)
+        return top, index

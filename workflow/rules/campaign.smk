@@ -8,11 +8,11 @@ if GENERATED:
     rule generate_campaign:
         output:
             [f"{CAMPAIGN_DIR}/{f}" for f in campaign_files(config["campaign"])],
-        params:
-            campaign={**config["campaign"], "seed": config["seed"]},
         log:
             "results/logs/generate_campaign.log",
         benchmark:
             "results/benchmarks/generate_campaign.tsv"
+        params:
+            campaign={**config["campaign"], "seed": config["seed"]},
         script:
             "../../scripts/generate_campaign.py"

@@ -20,7 +20,9 @@ def _fmt_mm(value):
 
 if GENERATED:
     _ROAD_SECTIONS = list(config["campaign"]["profilometer"]["sections"])
-    _NATIVE = {s: _fmt_mm(config["campaign"]["profilometer"]["dx_mm"]) for s in _ROAD_SECTIONS}
+    _NATIVE = {
+        s: _fmt_mm(config["campaign"]["profilometer"]["dx_mm"]) for s in _ROAD_SECTIONS
+    }
     _ROAD_FILES = {s: f"{CAMPAIGN_DIR}/profilometer/{s}.crg" for s in _ROAD_SECTIONS}
 else:
     # A user's campaign exists before the run: validate it now so a bad manifest
@@ -93,6 +95,21 @@ def validation_targets():
 
 def _regex_alternatives(values):
     return "|".join(v.replace(".", r"\.") for v in sorted(set(values))) or "(?!)"
+
+
+_NATIVE_SET = {native_res(s) for s in ROAD_SECTIONS}
+_COARSE_SET = set(subsampled_resolutions())
+if _NATIVE_SET & _COARSE_SET:
+    raise WorkflowError(
+        f"road resolutions {sorted(_NATIVE_SET & _COARSE_SET)} mm are measured for one section "
+        "and subsampled for another; process those sections in separate runs"
+    )
+
+
+def native_grid(wildcards):
+    return (
+        f"results/road/{wildcards.section}/grid_{native_res(wildcards.section)}mm.npz"
+    )
 
 
 wildcard_constraints:

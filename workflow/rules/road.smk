@@ -1,18 +1,6 @@
 # Road products: import the measured road, subsample, spectra/ISO class/IRI,
 # OpenCRG export, figures and the summary table. Each (section, resolution) is a job.
 
-_NATIVE_SET = {native_res(s) for s in ROAD_SECTIONS}
-_COARSE_SET = set(subsampled_resolutions())
-if _NATIVE_SET & _COARSE_SET:
-    raise WorkflowError(
-        f"road resolutions {sorted(_NATIVE_SET & _COARSE_SET)} mm are measured for one section "
-        "and subsampled for another; process those sections in separate runs"
-    )
-
-
-def native_grid(wildcards):
-    return f"results/road/{wildcards.section}/grid_{native_res(wildcards.section)}mm.npz"
-
 
 rule import_road:
     input:
@@ -20,12 +8,12 @@ rule import_road:
         road=road_file,
     output:
         "results/road/{section}/grid_{res}mm.npz",
-    wildcard_constraints:
-        res=_regex_alternatives(_NATIVE_SET),
-    params:
-        campaign_dir=CAMPAIGN_DIR,
     log:
         "results/logs/import_road/{section}_{res}mm.log",
+    benchmark:
+        "results/benchmarks/import_road/{section}_{res}mm.tsv"
+    wildcard_constraints:
+        res=_regex_alternatives(_NATIVE_SET),
     script:
         "../../scripts/import_road.py"
 
@@ -35,13 +23,15 @@ rule subsample_road:
         native_grid,
     output:
         "results/road/{section}/grid_{res}mm.npz",
+    log:
+        "results/logs/subsample_road/{section}_{res}mm.log",
+    benchmark:
+        "results/benchmarks/subsample_road/{section}_{res}mm.tsv"
     wildcard_constraints:
         res=_regex_alternatives(_COARSE_SET),
     params:
         method=config["road"]["subsample_method"],
         min_valid_fraction=config["road"]["block_min_valid_fraction"],
-    log:
-        "results/logs/subsample_road/{section}_{res}mm.log",
     script:
         "../../scripts/subsample_road.py"
 
@@ -53,11 +43,13 @@ rule road_metrics:
         psd="results/road/{section}/psd_{res}mm.parquet",
         psd2d="results/road/{section}/psd2d_{res}mm.parquet",
         metrics="results/road/{section}/metrics_{res}mm.json",
+    log:
+        "results/logs/road_metrics/{section}_{res}mm.log",
+    benchmark:
+        "results/benchmarks/road_metrics/{section}_{res}mm.tsv"
     params:
         psd=config["road"]["psd"],
         iri=config["road"]["iri"],
-    log:
-        "results/logs/road_metrics/{section}_{res}mm.log",
     script:
         "../../scripts/road_metrics.py"
 
@@ -67,10 +59,12 @@ rule export_crg:
         "results/road/{section}/grid_{res}mm.npz",
     output:
         "results/road/{section}/road_{res}mm.crg",
-    params:
-        fill_holes=config["road"]["crg"]["fill_holes"],
     log:
         "results/logs/export_crg/{section}_{res}mm.log",
+    benchmark:
+        "results/benchmarks/export_crg/{section}_{res}mm.tsv"
+    params:
+        fill_holes=config["road"]["crg"]["fill_holes"],
     script:
         "../../scripts/export_crg.py"
 
@@ -89,6 +83,8 @@ rule plot_road:
         ),
     log:
         "results/logs/plot_road/{section}_{res}mm.log",
+    benchmark:
+        "results/benchmarks/plot_road/{section}_{res}mm.tsv"
     script:
         "../../scripts/plot_road.py"
 
