@@ -56,7 +56,7 @@ properties:
     minItems: 1
     items:
       type: object
-      required: [id, instrument, section, file, format, units]
+      required: [id, instrument, file, format, units]
       additionalProperties: false
       properties:
         id: {type: string, pattern: "^[A-Za-z0-9_.-]+$"}
@@ -64,21 +64,66 @@ properties:
           description: >
             profilometer: a road height map at regular steps (a road scanner,
             or any road a user already has as OpenCRG or roadtex NPZ).
-          enum: [profilometer]
+            stereo_rig: grey-scale image pairs of a stereo rig, either of a
+            calibration pattern (role calibration) or of a section of road
+            (role road).
+          enum: [profilometer, stereo_rig]
+        role:
+          description: What a stereo_rig measurement shows.
+          enum: [calibration, road]
         section: {type: string}
-        file: {type: string, minLength: 1, description: Path relative to the campaign folder.}
+        file:
+          type: string
+          minLength: 1
+          description: >
+            Path relative to the campaign folder. For image_pairs_csv, a CSV
+            listing the pairs (docs/campaign.md).
         format:
-          description: opencrg (ASAM OpenCRG, any of KRBI/KDBI/LRFI/LDFI) or roadtex_npz (docs/formats.md).
-          enum: [opencrg, roadtex_npz]
+          description: >
+            opencrg (ASAM OpenCRG, any of KRBI/KDBI/LRFI/LDFI), roadtex_npz
+            (docs/formats.md), image_pairs_csv (pair_id, left, right[, odometry_m]).
+          enum: [opencrg, roadtex_npz, image_pairs_csv]
         units:
           type: object
-          required: [length, height]
           additionalProperties: false
           properties:
-            length: {const: m, description: OpenCRG and roadtex NPZ carry metres.}
+            length: {const: m, description: OpenCRG, roadtex NPZ and odometry carry metres.}
             height: {const: m}
         dx_mm: {type: number, exclusiveMinimum: 0, description: Along-track sampling step.}
         dy_mm: {type: number, exclusiveMinimum: 0, description: Lateral sampling step.}
         metadata:
           type: object
-          description: Free instrument metadata (model, noise, operator...).
+          description: Free instrument metadata (model, noise, operator...), and for stereo_rig the fields below.
+          properties:
+            pattern:
+              description: Calibration pattern of a role-calibration stereo measurement.
+              type: object
+              required: [type, rows, cols]
+              properties:
+                type: {enum: [asymmetric_circles, chessboard]}
+                rows: {type: integer, minimum: 2}
+                cols: {type: integer, minimum: 2}
+                spacing_mm: {type: number, exclusiveMinimum: 0, description: Asymmetric circles, OpenCV layout ((2j + i mod 2) s, i s).}
+                square_mm: {type: number, exclusiveMinimum: 0, description: Chessboard square size.}
+            calibration: {type: string, description: Id of the calibration measurement a role-road stereo measurement uses.}
+            mount_height_m: {type: number, exclusiveMinimum: 0, description: Nominal height of the rig above the road.}
+      allOf:
+        - if: {properties: {instrument: {const: profilometer}}}
+          then:
+            required: [section]
+            properties:
+              units: {required: [length, height]}
+              format: {enum: [opencrg, roadtex_npz]}
+        - if: {properties: {instrument: {const: stereo_rig}}}
+          then:
+            required: [role]
+            properties:
+              format: {const: image_pairs_csv}
+        - if: {required: [role], properties: {role: {const: road}}}
+          then:
+            required: [section]
+            properties: {metadata: {required: [calibration]}}
+        - if: {required: [role], properties: {role: {const: calibration}}}
+          then:
+            properties: {metadata: {required: [pattern]}}
+            required: [metadata]

@@ -27,13 +27,14 @@ TRUTH_DIR = "truth"
 class Measurement:
     id: str
     instrument: str
-    section: str
+    section: str | None
     path: Path
     format: str
     units: dict
     dx_mm: float | None
     dy_mm: float | None
     metadata: dict
+    role: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,7 +123,7 @@ def load_campaign(root: str | Path, check_files: bool = True) -> Campaign:
         if m["id"] in seen:
             raise InputError(path, f"{where}.id", f"duplicate measurement id {m['id']!r}")
         seen.add(m["id"])
-        if m["section"] not in sections:
+        if m.get("section") is not None and m["section"] not in sections:
             raise InputError(path, f"{where}.section",
                              f"unknown section {m['section']!r}; sections are {sorted(sections)}")
         file = (root / m["file"])
@@ -132,9 +133,16 @@ def load_campaign(root: str | Path, check_files: bool = True) -> Campaign:
         if check_files and not file.is_file():
             raise InputError(path, f"{where}.file", f"measurement file {file} does not exist")
         measurements.append(Measurement(
-            id=m["id"], instrument=m["instrument"], section=m["section"], path=file, format=m["format"],
+            id=m["id"], instrument=m["instrument"], section=m.get("section"), path=file, format=m["format"],
             units=dict(m["units"]), dx_mm=m.get("dx_mm"), dy_mm=m.get("dy_mm"), metadata=dict(m.get("metadata", {})),
+            role=m.get("role"),
         ))
+    ids = {m.id: m for m in measurements}
+    for i, m in enumerate(measurements):
+        cal = m.metadata.get("calibration") if m.instrument == "stereo_rig" and m.role == "road" else None
+        if cal is not None and (cal not in ids or ids[cal].role != "calibration"):
+            raise InputError(path, f"measurements[{i}].metadata.calibration",
+                             f"{cal!r} is not the id of a stereo_rig calibration measurement")
     for name, sec in sections.items():
         for j, seg in enumerate(sec.get("segments", [])):
             if seg["x_end_m"] <= seg["x_start_m"]:

@@ -16,6 +16,7 @@ properties:
 
   campaign:
     type: object
+    description: Where the measurements come from, and the virtual test site that generates them by default.
     additionalProperties: false
     required: [path]
     properties:
@@ -75,15 +76,15 @@ properties:
         description: The quarter-car track of Belgian paving.
         additionalProperties: false
         properties:
-          length_m: {type: number, exclusiveMinimum: 0, default: 5.0}
-          width_m: {type: number, exclusiveMinimum: 0, default: 0.5}
+          length_m: {type: number, exclusiveMinimum: 0, default: 5.0, description: Track length (the thesis measured 5 m).}
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.5, description: Track width (a 245-series tyre is about 0.25 m wide).}
       trailer_block:
         type: object
         description: The 1 m paving replica block with smooth on and off ramps for the trailer.
         additionalProperties: false
         properties:
-          width_m: {type: number, exclusiveMinimum: 0, default: 0.5}
-          block_length_m: {type: number, exclusiveMinimum: 0, default: 1.0}
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.5, description: Width of the block lane.}
+          block_length_m: {type: number, exclusiveMinimum: 0, default: 1.0, description: Length of the paving replica (the thesis used 1 m).}
           block_height_mm: {type: number, exclusiveMinimum: 0, default: 60, description: Height of the block's nominal sett-top plane above the floor.}
           ramp_angle_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 10, default: 8.0, description: Ramp angle (the thesis's ramps were under 10 degrees).}
           approach_m: {type: number, minimum: 0, default: 0.3, description: Flat floor before the on-ramp and after the off-ramp.}
@@ -93,8 +94,8 @@ properties:
         description: The flat concrete block of the friction tests.
         additionalProperties: false
         properties:
-          length_m: {type: number, exclusiveMinimum: 0, default: 0.25}
-          width_m: {type: number, exclusiveMinimum: 0, default: 0.25}
+          length_m: {type: number, exclusiveMinimum: 0, default: 0.25, description: Block length along the drag direction.}
+          width_m: {type: number, exclusiveMinimum: 0, default: 0.25, description: Block width.}
           tilt_sd_deg: {type: number, minimum: 0, default: 0.2, description: Standard deviation of the block's tilt on the table.}
       profilometer:
         type: object
@@ -107,6 +108,7 @@ properties:
             minItems: 1
             uniqueItems: true
             default: [qc_track, trailer_block]
+            description: Sections the profilometer scans.
           dx_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Scan step in both directions.}
           noise_rms_mm: {type: number, minimum: 0, default: 0.05, description: White height noise.}
           dropout_slope_deg: {type: number, minimum: 0, maximum: 90, default: 60, description: Surfaces steeper than this may return no height.}
@@ -114,6 +116,7 @@ properties:
 
   road:
     type: object
+    description: Road products (subsampling, spectra, ISO 8608 class, IRI, OpenCRG export).
     additionalProperties: false
     properties:
       sections:
@@ -130,10 +133,11 @@ properties:
       block_min_valid_fraction: {type: number, minimum: 0, maximum: 1, default: 0.5, description: block_average leaves a hole where fewer cells are valid.}
       psd:
         type: object
+        description: Along-track (Welch) and radially averaged 2-D PSDs, and the ISO 8608 fit.
         additionalProperties: false
         properties:
           segment_length_m: {type: [number, "null"], exclusiveMinimum: 0, default: 2.5, description: Welch segment length of the along-track PSD (null = whole profile).}
-          window: {enum: [hann, boxcar], default: hann}
+          window: {enum: [hann, boxcar], default: hann, description: Taper of each Welch segment and of the 2-D transform.}
           iso_band_cpm:
             type: array
             items: {type: number, exclusiveMinimum: 0}
@@ -144,12 +148,14 @@ properties:
           radial_bins: {type: integer, minimum: 5, default: 60, description: Log-spaced bins of the radially averaged 2-D PSD.}
       iri:
         type: object
+        description: International Roughness Index (ASTM E1926 golden car) per lane.
         additionalProperties: false
         properties:
           speed_kmh: {type: number, exclusiveMinimum: 0, default: 80.0, description: Golden-car speed (ASTM E1926 uses 80).}
           max_gap_mm: {type: number, minimum: 0, default: 20, description: Longest hole filled by interpolation in a lane before IRI.}
       crg:
         type: object
+        description: OpenCRG export.
         additionalProperties: false
         properties:
           fill_holes: {type: boolean, default: true, description: Fill holes before OpenCRG export (simulators do not all accept NaN).}

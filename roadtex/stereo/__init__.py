@@ -1,0 +1,1 @@
+"""Stereo road measurement: calibration, rectification, correlation, triangulation, registration, interpolation."""

@@ -1,0 +1,154 @@
+"""Registration of successive stereo point clouds into one road frame.
+
+Successive pairs overlap by about half a field. Features tracked between their
+left images give 3-D correspondences (each feature's 3-D position comes from
+its own pair's dense reconstruction); a RANSAC rigid fit rejects mismatches and
+the inliers are refitted rigidly (Kabsch/Umeyama without scale: a calibrated
+rig is metric). Pair-to-pair transforms are chained as 4x4 matrices into
+global poses. Chaining is a random walk, so the drift is reported against the
+trailer's wheel odometry; a near-planar road constrains in-plane translation
+only through the image features, which is why they, not ICP, drive the fit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+# Points in a minimal rigid sample.
+_RANSAC_MIN_SAMPLE = 3
+
+
+def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Rigid transform T (4x4) minimising sum w |T src - dst|^2 (no scale).
+
+    Parameters
+    ----------
+    src, dst : ndarray, shape (N, 3)
+    weights : ndarray, shape (N,), optional
+    """
+    src = np.asarray(src, dtype=np.float64)
+    dst = np.asarray(dst, dtype=np.float64)
+    if src.shape != dst.shape or src.ndim != 2 or src.shape[1] != 3 or src.shape[0] < _RANSAC_MIN_SAMPLE:
+        raise ValueError(f"kabsch needs two matching (N >= 3, 3) arrays, got {src.shape} and {dst.shape}")
+    w = np.ones(src.shape[0]) if weights is None else np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+    cs, cd = w @ src, w @ dst
+    h = (src - cs).T @ ((dst - cd) * w[:, None])
+    u, _, vt = np.linalg.svd(h)
+    # The sign fix keeps a proper rotation when the points are nearly coplanar (a road).
+    s = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])
+    r = vt.T @ s @ u.T
+    t = np.eye(4)
+    t[:3, :3] = r
+    t[:3, 3] = cd - r @ cs
+    return t
+
+
+def apply(t: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Apply a 4x4 rigid transform to (N, 3) points."""
+    return points @ t[:3, :3].T + t[:3, 3]
+
+
+def orthonormalise(t: np.ndarray) -> np.ndarray:
+    """Nearest proper rotation in a 4x4 transform (chained products drift from SO(3))."""
+    u, _, vt = np.linalg.svd(t[:3, :3])
+    out = t.copy()
+    out[:3, :3] = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    return out
+
+
+@dataclasses.dataclass
+class RigidFit:
+    transform: np.ndarray
+    inliers: np.ndarray
+    rms_m: float
+    n_matches: int
+
+    @property
+    def n_inliers(self) -> int:
+        return int(self.inliers.sum())
+
+
+def ransac_rigid(src: np.ndarray, dst: np.ndarray, threshold_m: float, rng: np.random.Generator,
+                 iterations: int = 500, min_inliers: int = 12) -> RigidFit:
+    """Robust rigid fit dst ~ T src: RANSAC on minimal samples, then a rigid refit on the inliers.
+
+    Raises
+    ------
+    ValueError
+        With fewer than ``min_inliers`` inliers (the pair cannot be registered).
+    """
+    n = src.shape[0]
+    if n < max(min_inliers, _RANSAC_MIN_SAMPLE):
+        raise ValueError(f"only {n} feature correspondences; need at least {max(min_inliers, _RANSAC_MIN_SAMPLE)}")
+    best = None
+    for _ in range(iterations):
+        idx = rng.choice(n, _RANSAC_MIN_SAMPLE, replace=False)
+        # Nearly collinear samples give an ill-defined rotation: skip them.
+        a, b, c = src[idx]
+        if np.linalg.norm(np.cross(b - a, c - a)) < threshold_m**2:
+            continue
+        t = kabsch(src[idx], dst[idx])
+        inl = np.linalg.norm(apply(t, src) - dst, axis=1) < threshold_m
+        if best is None or inl.sum() > best.sum():
+            best = inl
+    if best is None or best.sum() < min_inliers:
+        raise ValueError(f"rigid RANSAC found {0 if best is None else int(best.sum())} inliers of {n}; "
+                         f"need at least {min_inliers}")
+    # Refit on the inliers, then re-select once with the refined transform.
+    t = kabsch(src[best], dst[best])
+    inl = np.linalg.norm(apply(t, src) - dst, axis=1) < threshold_m
+    t = kabsch(src[inl], dst[inl])
+    res = np.linalg.norm(apply(t, src[inl]) - dst[inl], axis=1)
+    return RigidFit(t, inl, float(np.sqrt(np.mean(res**2))), n)
+
+
+def chain(relative: list[np.ndarray], first: np.ndarray | None = None) -> list[np.ndarray]:
+    """Global poses from pair-to-pair transforms.
+
+    ``relative[i]`` maps points of pair i+1 into the frame of pair i; the
+    result maps each pair's points into the frame of pair 0 (or of ``first``).
+    """
+    poses = [np.eye(4) if first is None else first.copy()]
+    for t in relative:
+        poses.append(orthonormalise(poses[-1] @ t))
+    return poses
+
+
+def road_frame(points_cam0: np.ndarray, centres_cam0: np.ndarray, x0_m: float) -> np.ndarray:
+    """Transform from the first pair's camera frame to a road frame.
+
+    The road frame has z up along the normal of the road's best-fit plane, x
+    along the direction of travel (the chained camera centres, projected on
+    the plane) with x = ``x0_m`` under the first camera centre, and y to the
+    left. The plane's height becomes z = 0.
+
+    Parameters
+    ----------
+    points_cam0 : ndarray, shape (N, 3)
+        Road points of the first pairs, in the first pair's camera frame.
+    centres_cam0 : ndarray, shape (P, 3)
+        Camera centres of all pairs in that frame (P >= 2).
+    x0_m : float
+        Along-track position of the first camera centre (from odometry).
+    """
+    c = points_cam0.mean(axis=0)
+    _, _, vt = np.linalg.svd(points_cam0 - c, full_matrices=False)
+    up = vt[2]
+    # The cameras look down at the road, so "up" points from the road towards them.
+    if np.dot(centres_cam0[0] - c, up) < 0:
+        up = -up
+    travel = centres_cam0[-1] - centres_cam0[0]
+    ex = travel - np.dot(travel, up) * up
+    if np.linalg.norm(ex) == 0:
+        raise ValueError("camera centres do not move along the road: cannot define the travel direction")
+    ex /= np.linalg.norm(ex)
+    ey = np.cross(up, ex)
+    r = np.vstack([ex, ey, up])  # rows: road axes in camera-0 coordinates
+    foot = centres_cam0[0] - np.dot(centres_cam0[0] - c, up) * up
+    t = np.eye(4)
+    t[:3, :3] = r
+    t[:3, 3] = -r @ foot + np.array([x0_m, 0.0, 0.0])
+    return t

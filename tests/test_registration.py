@@ -1,0 +1,111 @@
+"""Rigid registration, chaining and the road frame; IDW interpolation; the ramp model."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from roadtex.stereo.interpolate import grid_from_points, idw_grid
+from roadtex.stereo.registration import apply, chain, kabsch, orthonormalise, ransac_rigid, road_frame
+from roadtex.surface.grid import RoadGrid
+from roadtex.surface.ramp_model import RampModel, complete_ramps
+
+
+def _transform(rotvec, t):
+    out = np.eye(4)
+    out[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    out[:3, 3] = t
+    return out
+
+
+def test_kabsch_recovers_a_known_transform_on_a_nearly_flat_cloud():
+    rng = np.random.default_rng(0)
+    src = np.column_stack([rng.uniform(-0.2, 0.2, 200), rng.uniform(-0.15, 0.15, 200), rng.normal(0, 0.005, 200)])
+    t = _transform([0.01, -0.02, 0.3], [0.2, 0.01, -0.003])
+    dst = apply(t, src)
+    np.testing.assert_allclose(kabsch(src, dst), t, atol=1e-10)
+    assert np.linalg.det(kabsch(src, dst)[:3, :3]) == pytest.approx(1.0)
+
+
+def test_ransac_rejects_mismatches():
+    rng = np.random.default_rng(1)
+    src = np.column_stack([rng.uniform(-0.2, 0.2, 300), rng.uniform(-0.15, 0.15, 300), rng.normal(0, 0.01, 300)])
+    t = _transform([0.0, 0.01, -0.05], [0.0, 0.2, 0.001])
+    dst = apply(t, src) + rng.normal(0, 0.0001, src.shape)
+    bad = rng.choice(300, 120, replace=False)
+    dst[bad] += rng.uniform(-0.05, 0.05, (120, 3))
+    fit = ransac_rigid(src, dst, threshold_m=0.001, rng=rng)
+    assert fit.n_inliers >= 170
+    assert not fit.inliers[bad][np.linalg.norm(dst[bad] - apply(t, src[bad]), axis=1) > 0.002].any()
+    np.testing.assert_allclose(fit.transform[:3, 3], t[:3, 3], atol=5e-5)
+    with pytest.raises(ValueError, match="correspondences"):
+        ransac_rigid(src[:5], dst[:5], 0.001, rng)
+
+
+def test_chain_and_orthonormalise():
+    step = _transform([0.0, 0.0, 0.001], [0.0, 0.2, 0.0])
+    poses = chain([step] * 10)
+    assert len(poses) == 11
+    np.testing.assert_allclose(poses[-1], np.linalg.matrix_power(step, 10), atol=1e-12)
+    noisy = step.copy()
+    noisy[:3, :3] *= 1.001
+    r = orthonormalise(noisy)[:3, :3]
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
+
+
+def test_road_frame_levels_and_orients():
+    rng = np.random.default_rng(2)
+    # Road points in a camera frame looking down (z forward = down), travel along -y of the camera.
+    road = np.column_stack([rng.uniform(-0.2, 0.2, 500), rng.uniform(-0.15, 0.15, 500), np.full(500, 0.5)])
+    centres = np.array([[0.0, -0.2 * i, 0.0] for i in range(5)])
+    t = road_frame(road, centres, x0_m=1.0)
+    r = apply(t, road)
+    np.testing.assert_allclose(r[:, 2], 0.0, atol=1e-12)
+    c = apply(t, centres)
+    np.testing.assert_allclose(c[:, 0], 1.0 + 0.2 * np.arange(5), atol=1e-12)
+    np.testing.assert_allclose(c[:, 1], 0.0, atol=1e-12)
+    assert (c[:, 2] > 0.4).all()  # cameras above the road
+
+
+def test_idw_exact_on_planes_and_holes_stay_nan():
+    rng = np.random.default_rng(3)
+    pts = np.column_stack([rng.uniform(0, 0.1, 20000), rng.uniform(0, 0.05, 20000), np.zeros(20000)])
+    pts[:, 2] = 0.1 * pts[:, 0] - 0.05 * pts[:, 1] + 0.02
+    hole = (pts[:, 0] > 0.04) & (pts[:, 0] < 0.06) & (pts[:, 1] > 0.02) & (pts[:, 1] < 0.03)
+    g = grid_from_points(pts[~hole], 0.0, 0.1, 0.0, 0.05, 0.001, radius_m=0.0015)
+    xx, yy = np.meshgrid(g.x, g.y, indexing="ij")
+    ok = np.isfinite(g.z)
+    # IDW of a plane is not exact in general; within the capped radius the error is tiny.
+    assert np.abs(g.z[ok] - (0.1 * xx - 0.05 * yy + 0.02)[ok]).max() < 2e-4
+    inner = (xx > 0.043) & (xx < 0.057) & (yy > 0.023) & (yy < 0.027)
+    assert np.isnan(g.z[inner]).all()
+    z, count = idw_grid(np.zeros((0, 3)), g.x, g.y, 0.001)
+    assert np.isnan(z).all() and (count == 0).all()
+
+
+def test_ramp_model_bridges_unmeasured_ramp_and_flags_it():
+    dx = 0.001
+    x = np.arange(0, 1.0, dx)
+    y = np.arange(0, 0.05, dx)
+    true = np.interp(x, [0, 0.3, 0.6, 1.0], [0.0, 0.0, 0.04, 0.04])
+    z = np.tile(true[:, None], (1, y.size))
+    z[(x >= 0.3) & (x < 0.6)] = np.nan  # correlation failed on the ramp
+    g = RoadGrid(z, dx, dx)
+    segments = [{"name": "approach", "x_start_m": 0.0, "x_end_m": 0.3, "surface": "floor"},
+                {"name": "on_ramp", "x_start_m": 0.3, "x_end_m": 0.6, "surface": "ramp_plate"},
+                {"name": "block", "x_start_m": 0.6, "x_end_m": 1.0, "surface": "granite_paving_replica"}]
+    out, report = complete_ramps(g, segments, RampModel())
+    ramp = (x >= 0.3) & (x < 0.6)
+    assert out.modelled[ramp].all() and not out.modelled[~ramp].any()
+    np.testing.assert_allclose(out.z[ramp], np.tile(true[ramp, None], (1, y.size)), atol=2e-4)
+    assert report[0]["modelled_entirely"] and report[0]["measured_fraction"] == 0.0
+
+
+def test_ramp_model_keeps_a_well_measured_ramp():
+    dx = 0.001
+    x = np.arange(0, 0.4, dx)
+    z = np.tile(np.linspace(0, 0.02, x.size)[:, None], (1, 10))
+    z[150:152, 3] = np.nan
+    g = RoadGrid(z, dx, dx)
+    out, report = complete_ramps(g, [{"name": "r", "x_start_m": 0.1, "x_end_m": 0.3, "surface": "ramp_plate"}])
+    assert not report[0]["modelled_entirely"]
+    assert out.modelled.sum() == 2 and np.isfinite(out.z).all()
