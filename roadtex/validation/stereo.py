@@ -1,0 +1,156 @@
+"""Accuracy of the stereo measurement against a generated campaign's truth (validation only).
+
+- Calibration: focal lengths, principal points and baseline against the true cameras.
+- Road: the reconstructed grid is aligned to the true surface by a best-fit
+  rigid transform (the road frame of a measurement is arbitrary to within a
+  rigid motion), then height errors are taken on the stone area, and the
+  along-track PSD is compared with the truth's in the 5-500 mm band.
+- Drift: the registered rig positions against the true ones, after the same alignment.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from roadtex.surface.grid import RoadGrid
+from roadtex.surface.psd import profile_psd
+
+# Gauss-Newton iterations of the rigid alignment; it converges in a handful from the
+# odometry-based start (offsets of a few mm).
+_ALIGN_ITERATIONS = 20
+_ALIGN_TOL = 1e-9
+
+
+def _rotation(rx, ry, rz):
+    cx, sx, cy, sy, cz, sz = np.cos(rx), np.sin(rx), np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
+    return (np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]) @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+            @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]]))
+
+
+def _sampler(truth: RoadGrid):
+    z = np.where(np.isfinite(truth.z), truth.z, np.nanmean(truth.z))
+
+    def h(x, y):
+        coords = np.stack([(x - truth.x0) / truth.dx, (y - truth.y0) / truth.dy])
+        return ndimage.map_coordinates(z, coords, order=1, mode="nearest")
+    return h
+
+
+def align_to_truth(measured: RoadGrid, truth: RoadGrid, mask: np.ndarray | None = None) -> np.ndarray:
+    """Rigid transform (4x4) taking measured points onto the true surface.
+
+    Minimises the height residual z' - h_true(x', y') of the transformed
+    measured nodes (Gauss-Newton over three rotations and three translations;
+    the truth's slopes supply the in-plane terms).
+
+    Parameters
+    ----------
+    mask : ndarray of bool, optional
+        Measured nodes to use (default: all finite, not modelled).
+    """
+    xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
+    use = np.isfinite(measured.z) & ~measured.modelled if mask is None else mask
+    p = np.column_stack([xx[use], yy[use], measured.z[use]])
+    h = _sampler(truth)
+    gx_grid, gy_grid = np.gradient(np.where(np.isfinite(truth.z), truth.z, np.nanmean(truth.z)), truth.dx, truth.dy)
+    params = np.zeros(6)
+    for _ in range(_ALIGN_ITERATIONS):
+        r = _rotation(*params[:3])
+        q = p @ r.T + params[3:]
+        res = q[:, 2] - h(q[:, 0], q[:, 1])
+        coords = np.stack([(q[:, 0] - truth.x0) / truth.dx, (q[:, 1] - truth.y0) / truth.dy])
+        gx = ndimage.map_coordinates(gx_grid, coords, order=1, mode="nearest")
+        gy = ndimage.map_coordinates(gy_grid, coords, order=1, mode="nearest")
+        # d(res)/dq = (-gx, -gy, 1); small-angle derivatives of q about the current rotation.
+        dq = np.column_stack([-gx, -gy, np.ones_like(gx)])
+        c = q - params[3:]
+        # Near identity the Euler-angle increments equal the small rotation vector.
+        jr = np.column_stack([np.einsum("ij,ij->i", dq, np.cross(np.eye(3)[k], c)) for k in range(3)])
+        jac = np.column_stack([jr, dq])
+        step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
+        params += step
+        if np.abs(step).max() < _ALIGN_TOL:
+            break
+    t = np.eye(4)
+    t[:3, :3] = _rotation(*params[:3])
+    t[:3, 3] = params[3:]
+    return t
+
+
+def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray, stone_label: int,
+                  band_m=(0.005, 0.5), edge_margin_m: float = 0.002) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Height errors on the stone area and PSD agreement after rigid alignment.
+
+    Returns
+    -------
+    metrics : dict
+    aligned_error : ndarray
+        Height error of every measured node after alignment (NaN elsewhere), for figures.
+    transform : ndarray
+        The 4x4 alignment (measured road frame to the section frame).
+    """
+    t = align_to_truth(measured, truth)
+    xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
+    p = np.column_stack([xx.ravel(), yy.ravel(), measured.z.ravel()]) @ t[:3, :3].T + t[:3, 3]
+    h = _sampler(truth)
+    err = (p[:, 2] - h(p[:, 0], p[:, 1])).reshape(measured.shape)
+    coords = np.stack([(p[:, 0] - truth.x0) / truth.dx, (p[:, 1] - truth.y0) / truth.dy])
+    lab = ndimage.map_coordinates(truth_labels.astype(float), coords, order=0, mode="nearest").reshape(measured.shape)
+    inside = ((p[:, 0] >= truth.x[0]) & (p[:, 0] <= truth.x[-1]) & (p[:, 1] >= truth.y[0])
+              & (p[:, 1] <= truth.y[-1])).reshape(measured.shape)
+    stone = (lab == stone_label) & inside
+    # Within a few mm of a sett edge the surface falls steeply into the joint, and any
+    # sub-millimetre registration offset shows as a large height error there: the
+    # figures are taken on the sett interiors, and their share of the stone area is reported.
+    margin = max(1, int(round(edge_margin_m / measured.dx)))
+    interior = ndimage.binary_erosion(stone, iterations=margin, border_value=1) & stone
+    measured_stone = interior & np.isfinite(err) & ~measured.modelled
+    e = err[measured_stone]
+    # PSDs of the measured grid and of the truth's own grid over the same area: no
+    # re-interpolation of the truth, which would itself low-pass the short waves.
+    x_al, y_al = p[:, 0].reshape(measured.shape), p[:, 1].reshape(measured.shape)
+    ok = np.isfinite(measured.z) & ~measured.modelled
+    i0, i1 = np.searchsorted(truth.x, [np.nanmin(x_al[ok]), np.nanmax(x_al[ok])])
+    j0, j1 = np.searchsorted(truth.y, [np.nanmin(y_al[ok]), np.nanmax(y_al[ok])])
+    n, g_meas, _ = profile_psd(np.where(measured.modelled, np.nan, measured.z), measured.dx, window="hann",
+                               min_valid_fraction=0.5)
+    _, g_true, _ = profile_psd(truth.z[i0:i1, j0:j1], truth.dx, window="hann", min_valid_fraction=0.5)
+    n_true = np.fft.rfftfreq(i1 - i0, truth.dx)[1:g_true.size + 1]
+    g_true = np.interp(n, n_true, g_true)
+    band = (n >= 1 / band_m[1]) & (n <= 1 / band_m[0])
+    edges = np.geomspace(1 / band_m[1], 1 / band_m[0], 8)
+    ratios = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = band & (n >= lo) & (n < hi)
+        if sel.any():
+            ratios.append(float(g_meas[sel].sum() / g_true[sel].sum()))
+    rot = np.degrees(np.arccos(np.clip((np.trace(t[:3, :3]) - 1) / 2, -1, 1)))
+    metrics = {
+        "alignment_translation_mm": (t[:3, 3] * 1e3).tolist(),
+        "alignment_rotation_deg": float(rot),
+        "stone_coverage": float(measured_stone.sum() / max(stone.sum(), 1)),
+        "stone_edge_margin_mm": edge_margin_m * 1e3,
+        "stone_rms_error_mm": float(np.sqrt(np.mean(e**2)) * 1e3) if e.size else None,
+        "stone_p90_abs_error_mm": float(np.percentile(np.abs(e), 90) * 1e3) if e.size else None,
+        "all_rms_error_mm": float(np.sqrt(np.nanmean(err[~measured.modelled] ** 2)) * 1e3),
+        "psd_ratio_octaves": ratios,
+        "psd_max_deviation": float(max(abs(r - 1) for r in ratios)) if ratios else None,
+        "psd_band_m": list(band_m),
+    }
+    return metrics, err, t
+
+
+def drift(est_centres: np.ndarray, true_centres: np.ndarray, t_align: np.ndarray) -> dict:
+    """Position error of the registered rig along the run, after the surface alignment.
+
+    The error of the first pair is removed (it is absorbed by the alignment's
+    choice of origin); what remains grows with the chain: the drift.
+    """
+    est = est_centres @ t_align[:3, :3].T + t_align[:3, 3]
+    e = est - true_centres
+    e = e - e[0]
+    d = np.linalg.norm(e, axis=1)
+    travelled = float(np.linalg.norm(true_centres[-1] - true_centres[0]))
+    return {"drift_end_mm": float(d[-1] * 1e3), "drift_max_mm": float(d.max() * 1e3),
+            "travelled_m": travelled, "drift_per_m_mm": float(d[-1] * 1e3 / travelled) if travelled else None}
