@@ -54,7 +54,7 @@ class Campaign:
                 if m.instrument == instrument and (section is None or m.section == section)]
 
     def road_measurement(self, section: str) -> Measurement:
-        """The road height measurement of a section (exactly one is allowed)."""
+        """The profilometer measurement of a section (exactly one is allowed)."""
         found = self.by_instrument("profilometer", section)
         if len(found) != 1:
             raise InputError(self.manifest_path, f"measurements[section={section}]",
@@ -62,12 +62,29 @@ class Campaign:
         return found[0]
 
     def road_sections(self) -> list[str]:
-        """Sections that have a road height measurement, in manifest order."""
+        """Sections that have a road height measurement or stereo images, in manifest order."""
         seen = []
         for m in self.measurements:
-            if m.instrument == "profilometer" and m.section not in seen:
+            if (m.instrument == "profilometer" or (m.instrument == "stereo_rig" and m.role == "road")) \
+                    and m.section not in seen:
                 seen.append(m.section)
         return seen
+
+    def stereo_road(self, section: str) -> Measurement | None:
+        """The stereo image pairs of a section, or None."""
+        found = [m for m in self.measurements
+                 if m.instrument == "stereo_rig" and m.role == "road" and m.section == section]
+        if len(found) > 1:
+            raise InputError(self.manifest_path, f"measurements[section={section}]",
+                             f"expected at most one stereo_rig road measurement for section {section!r}, "
+                             f"found {len(found)}")
+        return found[0] if found else None
+
+    def measurement(self, measurement_id: str) -> Measurement:
+        for m in self.measurements:
+            if m.id == measurement_id:
+                return m
+        raise InputError(self.manifest_path, "measurements", f"no measurement with id {measurement_id!r}")
 
 
 def _schema() -> dict:

@@ -14,7 +14,9 @@ Targets are described by a small dict (see :func:`object_points`):
   ``rows`` and ``cols`` count *inner corners*; OpenCV is handed ``(cols, rows)``;
 - ``{"type": "asymmetric_circles", "rows": 4, "cols": 11, "spacing_mm": 20.0}``
   where OpenCV is handed ``(rows, cols)``: ``rows`` circles on each grid row
-  and ``cols`` grid rows (the usual "4 x 11" asymmetric board).
+  and ``cols`` grid rows (the usual "4 x 11" asymmetric board). ``spacing_mm``
+  is the distance between neighbouring grid rows, i.e. *half* the centre
+  distance of two circles on one grid row.
 """
 
 from __future__ import annotations
@@ -40,13 +42,16 @@ PATTERN_TYPES = ("chessboard", "asymmetric_circles")
 #: uneven light of outdoor rigs (they are OpenCV's defaults, named here).
 CHESSBOARD_FLAGS = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
 
-#: Half-size of the corner refinement window, px (11 x 11 window, the usual
-#: choice for VGA-sized chessboard views).
-SUBPIX_HALF_WINDOW_PX = 5
-#: The refinement window must not reach the neighbouring corners, whose
-#: edges would pull the saddle point: cap the half-size at this fraction of
-#: the smallest corner-to-corner distance seen in the image.
-SUBPIX_WINDOW_FRACTION = 0.4
+#: Largest half-size of the corner refinement window, px: cornerSubPix's
+#: winSize is the *half* side, so 11 is the 23 x 23 window of OpenCV's samples.
+SUBPIX_HALF_WINDOW_PX = 11
+#: The refinement window must stay clear of the neighbouring corners, whose
+#: edges pull the saddle point: cap the half-size at this fraction of the
+#: smallest corner-to-corner distance in the image. On the OpenCV sample pairs
+#: an uncapped 23 x 23 window drags corners of the distant boards (19-25 px
+#: apart) by up to 5 px, which doubles the RMS error (0.41 -> 0.18 px with the
+#: cap); 0.3 was the most conservative fraction that reached the low plateau.
+SUBPIX_WINDOW_FRACTION = 0.3
 #: Smallest useful refinement half-window, px.
 SUBPIX_MIN_HALF_WINDOW_PX = 2
 #: Corner refinement stops after this many iterations or a step below this, px.
@@ -59,6 +64,12 @@ SUBPIX_EPS_PX = 1e-3
 #: the same range of board distances at any resolution.
 BLOB_MIN_AREA_FRACTION = 1e-5
 BLOB_MAX_AREA_FRACTION = 0.02
+#: findCirclesGrid modes, tried in turn. The plain mode's graph search has
+#: constants in pixels and lost a rendered board once its grid rows were
+#: about 140 px apart (close-up on a large sensor); the clustering mode is
+#: scale-free. Every valid numbering of an odd-row grid becomes the same one
+#: after :func:`_right_handed`, so the fallback cannot change the point order.
+CIRCLE_GRID_FLAGS = (cv2.CALIB_CB_ASYMMETRIC_GRID, cv2.CALIB_CB_ASYMMETRIC_GRID | cv2.CALIB_CB_CLUSTERING)
 #: Blobs smaller than this many pixels have too few edge pixels for a centre.
 BLOB_MIN_AREA_PX = 9.0
 
@@ -116,17 +127,20 @@ def _parse_pattern(pattern: Mapping[str, Any], source: str | Path = "pattern") -
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 2:
             raise InputError(source, f"pattern.{key}", f"expected an integer >= 2, got {value!r}")
     pitch = pattern.get(pitch_key)
-    if isinstance(pitch, bool) or not isinstance(pitch, (int, float, np.number)) or not math.isfinite(pitch) or pitch <= 0:
+    if (isinstance(pitch, bool) or not isinstance(pitch, (int, float, np.number))
+            or not math.isfinite(pitch) or pitch <= 0):
         raise InputError(source, f"pattern.{pitch_key}", f"expected a positive length in mm, got {pitch!r}")
     rows, cols = int(pattern["rows"]), int(pattern["cols"])
     if kind == "chessboard" and rows == cols:
         # A square corner grid looks the same turned by 90 degrees, so the two
         # cameras could number the corners differently.
-        raise InputError(source, "pattern.rows", f"a chessboard needs rows != cols to fix its orientation, got {rows} x {cols}")
+        raise InputError(source, "pattern.rows",
+                         f"a chessboard needs rows != cols to fix its orientation, got {rows} x {cols}")
     if kind == "asymmetric_circles" and cols % 2 == 0:
         # With an even number of grid rows the circle set is symmetric under a
         # half turn, so the numbering is ambiguous.
-        raise InputError(source, "pattern.cols", f"an asymmetric circle grid needs an odd number of grid rows (cols), got {cols}")
+        raise InputError(source, "pattern.cols",
+                         f"an asymmetric circle grid needs an odd number of grid rows (cols), got {cols}")
     return _Board(kind, rows, cols, float(pitch) / MM_PER_M)
 
 
@@ -179,11 +193,14 @@ def _blob_detector(shape: tuple[int, int], min_area_fraction: float, max_area_fr
 def _right_handed(points: np.ndarray, per_row: int, n_rows: int) -> np.ndarray:
     """Number the grid so that it is right-handed in the image.
 
-    Reversing the order of the grid rows gives another labelling that OpenCV
-    may return and that fits the object points equally well (mirror image
-    seen from behind). Left and right images must agree, so both are brought
-    to the labelling whose row direction turns clockwise (image y down) into
-    the across-row direction, i.e. the board seen from its printed side.
+    Reversing the order of the grid rows gives another numbering that fits
+    the object points equally well (the board seen from behind). Left and
+    right images must agree, so both are brought to the numbering whose row
+    direction turns clockwise (image y down) into the across-row direction,
+    i.e. the board seen from its printed side. OpenCV 5.0 already returned
+    that numbering for every view tried (all in-plane turns, mirror images,
+    both circle-grid modes); this guards the stereo pairing against a
+    detector or version that does not.
     """
     grid = points.reshape(n_rows, per_row, 2)
     along = grid[0, -1] - grid[0, 0]
@@ -206,9 +223,10 @@ def detect_pattern(gray: np.ndarray, pattern: Mapping[str, Any], *,
     pattern : dict
         Target description (see the module docstring).
     subpix_half_window_px : int, optional
-        Largest half-size of the chessboard corner refinement window, px; it
-        is reduced further when corners are closer than
-        ``SUBPIX_HALF_WINDOW_PX / SUBPIX_WINDOW_FRACTION`` px.
+        Largest half-size of the chessboard corner refinement window, px
+        (OpenCV's ``winSize``: the window is ``2 h + 1`` wide). In each image
+        it is further capped at ``SUBPIX_WINDOW_FRACTION`` times the smallest
+        distance between neighbouring corners.
     blob_min_area_fraction, blob_max_area_fraction : float, optional
         Circle area limits as fractions of the image area.
 
@@ -245,9 +263,11 @@ def detect_pattern(gray: np.ndarray, pattern: Mapping[str, Any], *,
         points = corners.reshape(-1, 2)
     else:
         detector = _blob_detector(gray.shape, blob_min_area_fraction, blob_max_area_fraction)
-        found, centres = cv2.findCirclesGrid(gray, board.cv_size, flags=cv2.CALIB_CB_ASYMMETRIC_GRID,
-                                             blobDetector=detector)
-        if not found or centres is None or len(centres) != board.n_points:
+        for flags in CIRCLE_GRID_FLAGS:
+            found, centres = cv2.findCirclesGrid(gray, board.cv_size, flags=flags, blobDetector=detector)
+            if found and centres is not None and len(centres) == board.n_points:
+                break
+        else:
             return None
         points = centres.reshape(-1, 2)
     return _right_handed(points.astype(np.float32), per_row, n_rows)
@@ -412,7 +432,8 @@ class StereoCalibration:
             if shape is not None and value.shape != shape:
                 raise InputError(path, key, f"expected shape {shape}, got {value.shape}")
             if lengths is not None and (value.ndim != 1 or value.size not in lengths):
-                raise InputError(path, key, f"expected a list of {', '.join(map(str, lengths))} numbers, got shape {value.shape}")
+                raise InputError(path, key, f"expected a list of {', '.join(map(str, lengths))} numbers, "
+                                            f"got shape {value.shape}")
             if not np.all(np.isfinite(value)):
                 raise InputError(path, key, "contains non-finite values")
             return value
@@ -505,7 +526,8 @@ def calibrate_stereo(pairs: Sequence[tuple[str, str | Path, str | Path]], patter
         stereo fit), px. Above about 1 px a detection or scale error is
         more likely than lens trouble.
     mono_flags : int, optional
-        ``calibrateCamera`` flags for each camera (e.g. ``CALIB_RATIONAL_MODEL``).
+        ``calibrateCamera`` flags for each camera (e.g. ``CALIB_RATIONAL_MODEL``);
+        they are passed to the stereo fits too, so the lens model stays the same.
     refine : bool, optional
         After the fixed-intrinsics stereo fit, refine intrinsics and pose
         jointly (``CALIB_USE_INTRINSIC_GUESS``).
@@ -563,7 +585,8 @@ def calibrate_stereo(pairs: Sequence[tuple[str, str | Path, str | Path]], patter
             image_size, size_source = size, left
         elif tuple(size) != tuple(image_size):
             origin = f"the size of {size_source}" if size_source is not None else "the image_size asked for"
-            raise InputError(left, "image size", f"{size[0]}x{size[1]} px differs from {image_size[0]}x{image_size[1]} px ({origin})")
+            raise InputError(left, "image size",
+                             f"{size[0]}x{size[1]} px differs from {image_size[0]}x{image_size[1]} px ({origin})")
         found_left = detect_pattern(image_left, pattern, **detect_options)
         found_right = detect_pattern(image_right, pattern, **detect_options)
         if found_left is None or found_right is None:
@@ -590,8 +613,10 @@ def calibrate_stereo(pairs: Sequence[tuple[str, str | Path, str | Path]], patter
     size = (int(image_size[0]), int(image_size[1]))
     objs = [obj] * len(used)
     criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, CALIB_MAX_ITER, CALIB_EPS)
-    rms_left, K1, D1, _, _ = cv2.calibrateCamera(objs, points_left, size, None, None, flags=mono_flags, criteria=criteria)
-    rms_right, K2, D2, _, _ = cv2.calibrateCamera(objs, points_right, size, None, None, flags=mono_flags, criteria=criteria)
+    rms_left, K1, D1, _, _ = cv2.calibrateCamera(objs, points_left, size, None, None,
+                                                 flags=mono_flags, criteria=criteria)
+    rms_right, K2, D2, _, _ = cv2.calibrateCamera(objs, points_right, size, None, None,
+                                                  flags=mono_flags, criteria=criteria)
     # With R, T = None OpenCV estimates the initial pose itself.
     out = cv2.stereoCalibrateExtended(objs, points_left, points_right, K1, D1, K2, D2, size, None, None,
                                       flags=cv2.CALIB_FIX_INTRINSIC | mono_flags, criteria=criteria)
@@ -605,21 +630,23 @@ def calibrate_stereo(pairs: Sequence[tuple[str, str | Path, str | Path]], patter
     view_left, view_right = [], []
     for o, pl, pr, rvec, tvec in zip(objs, points_left, points_right, rvecs, tvecs):
         view_left.append(_view_rms(o, pl, rvec, tvec, K1, D1))
-        rot_right = R @ cv2.Rodrigues(rvec)[0]
-        view_right.append(_view_rms(o, pr, cv2.Rodrigues(rot_right)[0], R @ tvec.reshape(3, 1) + T.reshape(3, 1), K2, D2))
+        rvec_right = cv2.Rodrigues(R @ cv2.Rodrigues(rvec)[0])[0]
+        tvec_right = R @ tvec.reshape(3, 1) + T.reshape(3, 1)
+        view_right.append(_view_rms(o, pr, rvec_right, tvec_right, K2, D2))
 
     calib = StereoCalibration(
         K1=K1, D1=D1.ravel(), K2=K2, D2=D2.ravel(), R=R, T=T.ravel(), E=E, F=F, image_size=size,
         rms_left_px=float(rms_left), rms_right_px=float(rms_right), rms_stereo_px=float(rms_stereo),
-        used_views=tuple(used), per_view_rms_left_px=np.asarray(view_left), per_view_rms_right_px=np.asarray(view_right),
+        used_views=tuple(used), per_view_rms_left_px=np.asarray(view_left),
+        per_view_rms_right_px=np.asarray(view_right),
         skipped_views=tuple(skipped), rms_stereo_fixed_px=rms_fixed, pattern=dict(pattern))
 
     figures = {"left camera": calib.rms_left_px, "right camera": calib.rms_right_px, "stereo": calib.rms_stereo_px}
     too_high = {name: value for name, value in figures.items() if not value <= max_rms_px}
     if too_high:
         worst = np.argsort(-np.maximum(calib.per_view_rms_left_px, calib.per_view_rms_right_px))[:3]
-        worst_text = ", ".join(f"{used[k]} ({calib.per_view_rms_left_px[k]:.3f} / {calib.per_view_rms_right_px[k]:.3f} px)"
-                               for k in worst)
+        worst_text = ", ".join(
+            f"{used[k]} ({calib.per_view_rms_left_px[k]:.3f} / {calib.per_view_rms_right_px[k]:.3f} px)" for k in worst)
         figures_text = ", ".join(f"{name} {value:.3f} px" for name, value in too_high.items())
         raise InputError(source, "rms",
                          f"RMS reprojection error {figures_text} exceeds max_rms_px = {max_rms_px:g} px; "

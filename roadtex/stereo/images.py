@@ -98,7 +98,8 @@ def read_pairs_csv(path: str | Path) -> PairList:
                 # DictReader fills a short row with None: a row missing its right image.
                 value = (row.get(column) or "").strip()
                 if not value:
-                    raise InputError(path, f"line {line}: {column}", "empty; every pair needs a pair_id, a left and a right image")
+                    raise InputError(path, f"line {line}: {column}",
+                                     "empty; every pair needs a pair_id, a left and a right image")
                 values[column] = value
             pair_id = values["pair_id"]
             if pair_id in first_line:

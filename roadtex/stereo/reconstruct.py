@@ -1,0 +1,225 @@
+"""From stereo image pairs of a section to a 1 mm road grid.
+
+Per pair: rectify, correlate (subset DIC), triangulate into the left camera's
+frame. Per section: register successive pairs by tracked image features and
+a rigid fit, chain the transforms into poses, level the chain into a road
+frame (z up, x along travel, origin from odometry), merge the clouds and
+interpolate them onto the grid by capped inverse-distance weighting, then
+complete the ramps the rig could not see from their known geometry.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from roadtex.errors import InputError
+from roadtex.stereo import correlate as corr
+from roadtex.stereo import triangulate as tri
+from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
+from roadtex.stereo.images import load_gray, load_pair
+from roadtex.stereo.interpolate import grid_from_points
+from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, road_frame
+from roadtex.surface.grid import RoadGrid
+from roadtex.surface.ramp_model import RampModel, complete_ramps
+
+log = logging.getLogger("roadtex.stereo")
+
+
+@dataclasses.dataclass
+class PairCloud:
+    """Points of one pair in its left camera's frame (metres).
+
+    ``pixels`` are the points' positions in the unrectified left image, used to
+    give tracked features a 3-D position.
+    """
+
+    pair_id: str
+    points: np.ndarray
+    quality: np.ndarray
+    pixels: np.ndarray
+    valid_fraction: float
+
+
+def disparity_range(calib: StereoCalibration, rect: dict, depth_min_m: float, depth_max_m: float) -> tuple[float, float]:
+    """Disparity interval (px) of the rectified pair for depths in [depth_min, depth_max]."""
+    f = float(rect["P1"][0, 0])
+    b = calib.baseline_m
+    # Rectification may shift the principal points apart; the Q matrix carries that offset.
+    offset = float(rect["P1"][0, 2] - rect["P2"][0, 2])
+    return f * b / depth_max_m + offset, f * b / depth_min_m + offset
+
+
+def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibration, rect: dict,
+                     params: dict) -> PairCloud:
+    """Dense points of one image pair in the left camera frame."""
+    L, R = load_pair(left, right)
+    if (L.shape[1], L.shape[0]) != tuple(calib.image_size):
+        raise InputError(left, "image size", f"{L.shape[1]} x {L.shape[0]} px, but the calibration is for "
+                         f"{calib.image_size[0]} x {calib.image_size[1]} px")
+    lr, rr = rectify_pair(L, R, rect)
+    d_min, d_max = disparity_range(calib, rect, params["depth_min_m"], params["depth_max_m"])
+    disp = corr.correlate(lr, rr, subset_px=params["subset_px"], step_px=params["step_px"],
+                          d_min=d_min, d_max=d_max, min_zncc=params["min_zncc"])
+    pts_rect, quality = tri.disparity_to_points(disp, rect["Q"])
+    pts = tri.to_left_camera(pts_rect, rect["R1"])
+    pix, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), calib.K1, calib.D1)
+    valid_fraction = float(np.mean(disp.valid))
+    log.info("pair %s: %d points (%.1f %% of samples valid)", pair_id, pts.shape[0], 100 * valid_fraction)
+    return PairCloud(pair_id, pts.astype(np.float64), np.asarray(quality, dtype=np.float64), pix.reshape(-1, 2),
+                     valid_fraction)
+
+
+def save_clouds(clouds: list[PairCloud], path: str | Path) -> None:
+    """All pair clouds of a section in one NPZ (arrays prefixed by the pair index)."""
+    arrays = {"pair_ids": np.array([c.pair_id for c in clouds]),
+              "valid_fraction": np.array([c.valid_fraction for c in clouds])}
+    for i, c in enumerate(clouds):
+        arrays[f"points_{i}"] = c.points.astype(np.float32)
+        arrays[f"quality_{i}"] = c.quality.astype(np.float32)
+        arrays[f"pixels_{i}"] = c.pixels.astype(np.float32)
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def load_clouds(path: str | Path) -> list[PairCloud]:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            ids = [str(s) for s in data["pair_ids"]]
+            vf = data["valid_fraction"]
+            return [PairCloud(pid, data[f"points_{i}"].astype(np.float64), data[f"quality_{i}"].astype(np.float64),
+                              data[f"pixels_{i}"].astype(np.float64), float(vf[i])) for i, pid in enumerate(ids)]
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(path, "clouds", f"not a readable stereo cloud file ({exc})") from exc
+
+
+def _features(image: np.ndarray, max_features: int):
+    sift = cv2.SIFT_create(nfeatures=max_features)
+    kp, desc = sift.detectAndCompute(image, None)
+    return np.array([k.pt for k in kp], dtype=np.float64).reshape(-1, 2), desc
+
+
+def _match(desc_a, desc_b, ratio: float) -> np.ndarray:
+    """Mutual nearest neighbours passing Lowe's ratio test: (M, 2) index pairs."""
+    if desc_a is None or desc_b is None or len(desc_a) < 2 or len(desc_b) < 2:
+        return np.zeros((0, 2), dtype=int)
+    matcher = cv2.BFMatcher(cv2.NORM_L2)
+    ab = matcher.knnMatch(desc_a, desc_b, k=2)
+    ba = {m[0].queryIdx: m[0].trainIdx for m in matcher.knnMatch(desc_b, desc_a, k=1) if m}
+    out = [(m.queryIdx, m.trainIdx) for m, n in (p for p in ab if len(p) == 2)
+           if m.distance < ratio * n.distance and ba.get(m.trainIdx) == m.queryIdx]
+    return np.array(out, dtype=int).reshape(-1, 2)
+
+
+def _points_at_pixels(cloud: PairCloud, pixels: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """3-D positions of image features from the dense cloud (IDW of cloud points within radius)."""
+    tree = cKDTree(cloud.pixels)
+    d, idx = tree.query(pixels, k=4, distance_upper_bound=radius_px)
+    found = np.isfinite(d)
+    ok = found.sum(axis=1) >= 2
+    w = np.where(found, 1.0 / np.maximum(d, 1e-3), 0.0)
+    safe = np.where(found, idx, 0)
+    with np.errstate(invalid="ignore"):
+        pts = (w[..., None] * cloud.points[safe]).sum(axis=1) / w.sum(axis=1, keepdims=True)
+    return pts, ok
+
+
+def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dict, rng: np.random.Generator
+                   ) -> tuple[list[np.ndarray], list[dict]]:
+    """Pair-to-pair rigid transforms from tracked features (each maps pair i+1 into pair i)."""
+    feats = [_features(load_gray(p), params["max_features"]) for p in left_images]
+    relative, report = [], []
+    for i in range(len(clouds) - 1):
+        (pa, da), (pb, db) = feats[i], feats[i + 1]
+        m = _match(da, db, params["ratio"])
+        xa, oka = _points_at_pixels(clouds[i], pa[m[:, 0]], params["lookup_radius_px"]) if len(m) else (None, [])
+        xb, okb = _points_at_pixels(clouds[i + 1], pb[m[:, 1]], params["lookup_radius_px"]) if len(m) else (None, [])
+        ok = np.asarray(oka) & np.asarray(okb) if len(m) else np.zeros(0, bool)
+        try:
+            fit: RigidFit = ransac_rigid(xb[ok], xa[ok], params["ransac_threshold_mm"] * 1e-3, rng,
+                                         iterations=params["ransac_iterations"], min_inliers=params["min_inliers"])
+        except (ValueError, TypeError) as exc:
+            raise InputError(left_images[i + 1], "registration",
+                             f"pair {clouds[i + 1].pair_id} could not be registered to pair {clouds[i].pair_id}: "
+                             f"{exc}; check the overlap of successive pairs") from exc
+        relative.append(fit.transform)
+        report.append({"pair": clouds[i + 1].pair_id, "to": clouds[i].pair_id, "matches": int(len(m)),
+                       "with_3d": int(ok.sum()), "inliers": fit.n_inliers, "rms_mm": fit.rms_m * 1e3})
+        log.info("registered %s -> %s: %d inliers of %d, rms %.3f mm", clouds[i + 1].pair_id, clouds[i].pair_id,
+                 fit.n_inliers, int(ok.sum()), fit.rms_m * 1e3)
+    return relative, report
+
+
+def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: np.ndarray, section: dict,
+               params: dict, ramp: RampModel) -> tuple[RoadGrid, pd.DataFrame, dict]:
+    """Merge registered clouds into a levelled 1 mm road grid with modelled ramps.
+
+    Returns
+    -------
+    grid : RoadGrid
+    poses : DataFrame
+        Left-camera pose of every pair in the road frame (world-from-camera
+        rotation ``r00``..``r22`` and centre ``tx_m``, ``ty_m``, ``tz_m``) with
+        the odometry.
+    report : dict
+        Drift against odometry, holes, ramp completion.
+    """
+    poses = chain(relative)
+    centres = np.array([p[:3, 3] for p in poses])
+    t_road = road_frame(clouds[0].points, centres, float(odometry_m[0]))
+    world = [t_road @ p for p in poses]
+    pts = np.vstack([apply(w, c.points) for w, c in zip(world, clouds)])
+    qual = np.concatenate([c.quality for c in clouds])
+    step = params["step_mm"] * 1e-3
+    half = 0.5 * section["width_m"]
+    x_lo = max(0.0, np.floor(pts[:, 0].min() / step) * step)
+    x_hi = min(section["length_m"], pts[:, 0].max())
+    y_lo = max(-half, np.ceil(pts[:, 1].min() / step) * step)
+    y_hi = min(half, pts[:, 1].max())
+    grid = grid_from_points(pts, x_lo, x_hi, y_lo, y_hi, step, params["radius_mm"] * 1e-3, params["k"],
+                            params["power"], weights=np.clip(qual, 1e-3, None),
+                            meta={"source_format": "stereo", "pairs": len(clouds)})
+    measured_missing = grid.missing_fraction
+    grid, ramp_report = complete_ramps(grid, section.get("segments", []), ramp)
+    centres_road = np.array([w[:3, 3] for w in world])
+    along = centres_road[:, 0]
+    # Odometry has its own scale error (tyre radius), so compare shapes: fit
+    # odometry = a + s * registered, and report s and what the line leaves (the random
+    # walk of the chain shows there, beyond the encoder's own noise).
+    if len(along) >= 3:
+        s_fit, a_fit = np.polyfit(along, odometry_m, 1)
+    else:
+        s_fit, a_fit = 1.0, float(odometry_m[0] - along[0])
+    resid = odometry_m - (a_fit + s_fit * along)
+    rows = []
+    for c, w, od in zip(clouds, world, odometry_m):
+        r = w[:3, :3]
+        rows.append({"pair_id": c.pair_id, **{f"r{i}{j}": r[i, j] for i in range(3) for j in range(3)},
+                     "tx_m": w[0, 3], "ty_m": w[1, 3], "tz_m": w[2, 3], "odometry_m": od})
+    report = {
+        "pairs": len(clouds),
+        "points": int(pts.shape[0]),
+        "grid_shape": list(grid.shape),
+        "missing_fraction_measured": measured_missing,
+        "missing_fraction_after_ramps": grid.missing_fraction,
+        "modelled_fraction": grid.modelled_fraction,
+        "ramps": ramp_report,
+        "odometry_scale_vs_registration": float(s_fit),
+        "odometry_residual_rms_mm": float(np.sqrt(np.mean(resid**2)) * 1e3),
+        "odometry_residual_max_mm": float(np.abs(resid).max() * 1e3),
+        "lateral_excursion_mm": float(np.ptp(centres_road[:, 1]) * 1e3),
+        "registered_length_m": float(along[-1] - along[0]),
+        "odometry_length_m": float(odometry_m[-1] - odometry_m[0]),
+    }
+    return grid, pd.DataFrame(rows), report
+
+
+def calibration_and_rectification(path: str | Path, alpha: float) -> tuple[StereoCalibration, dict]:
+    calib = StereoCalibration.from_json(path)
+    return calib, rectify(calib, alpha)
