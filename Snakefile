@@ -19,6 +19,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/campaign.smk"
+include: "workflow/rules/stereo.smk"
 include: "workflow/rules/road.smk"
 
 
@@ -26,6 +27,7 @@ rule all:
     default_target: True
     input:
         road_targets(),
+        stereo_targets(),
         "results/tables/road_summary.csv",
         "results/tables/road_summary.md",
         validation_targets(),

@@ -47,8 +47,30 @@ campaign:
     noise_rms_mm: 0.05
     dropout_slope_deg: 60
     dropout_probability: 0.3
+  stereo_rig:
+    sections: [qc_track, trailer_block]
+    baseline_m: 0.12
+    mount_height_m: 0.5
+    overlap: 0.5
+    sensor_scale: 1.0
+    calibration: {views: 14, spacing_mm: 20, circle_diameter_mm: 10}
+    odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
+
+stereo:
+  calibration: {min_views: 8, max_rms_px: 0.5, rectify_alpha: 0.0}
+  correlation: {subset_px: 31, step_px: 3, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
+  registration:
+    max_features: 4000
+    ratio: 0.75
+    lookup_radius_px: 3.0
+    ransac_threshold_mm: 1.0
+    ransac_iterations: 500
+    min_inliers: 20
+  interpolation: {step_mm: 1.0, radius_mm: 1.5, k: 8, power: 2.0}
+  ramp_model: {min_measured_fraction: 0.5, edge_window_mm: 30, top_percentile: 75}
 
 road:
+  source: auto
   sections: null
   resolutions_mm: [5, 10, 15]
   subsample_method: block_average

@@ -1,14 +1,26 @@
 # A small, fast study for tests and CI: a short track and two subsampled resolutions.
 # Merged over config/config.yaml (snakemake --configfile config/test.yaml).
 campaign:
-  qc_track: {length_m: 1.5, width_m: 0.3}
+  qc_track: {length_m: 1.0, width_m: 0.3}
   trailer_block:
     width_m: 0.3
-    block_length_m: 0.5
-    block_height_mm: 40
+    block_length_m: 0.4
+    block_height_mm: 30
     ramp_angle_deg: 8.0
     approach_m: 0.1
     replica_keeps_unevenness: true
+  # Half-resolution cameras with the same field: four times fewer pixels to render and correlate.
+  stereo_rig:
+    sections: [qc_track, trailer_block]
+    baseline_m: 0.12
+    mount_height_m: 0.5
+    overlap: 0.5
+    sensor_scale: 0.5
+    calibration: {views: 12, spacing_mm: 20, circle_diameter_mm: 10}
+    odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
+stereo:
+  correlation: {subset_px: 21, step_px: 1, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
+  interpolation: {step_mm: 1.0, radius_mm: 2.0, k: 8, power: 2.0}
 road:
   resolutions_mm: [5, 10]
   psd:

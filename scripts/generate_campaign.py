@@ -1,12 +1,14 @@
-"""Rule generate_campaign: write the virtual test site's campaign (manifest, raw files, truth/)."""
+"""Rules generate_*: write one part of the virtual test site's campaign (manifest, raw files, truth/)."""
 
 from pathlib import Path
 
 from roadtex.logs import log_to
-from roadtex.site.generate import generate_campaign
+from roadtex.site.generate import generate_part
 
 with log_to(snakemake.log[0]) as log:
-    out = Path(snakemake.output[0]).parent
-    log.info("generating the virtual test site into %s (seed %s)", out, snakemake.params.campaign["seed"])
-    generate_campaign(snakemake.params.campaign, out)
-    log.info("wrote %d files", len(snakemake.output))
+    part = snakemake.params.part
+    out = Path(snakemake.params.out_dir)
+    log.info("generating part %s of the virtual test site into %s (seed %s)", part, out,
+             snakemake.params.campaign["seed"])
+    generate_part(snakemake.params.campaign, out, part)
+    log.info("done")

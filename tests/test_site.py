@@ -124,3 +124,14 @@ def test_site_is_deterministic():
     c = build_site(SITE, 8)["qc_track"].heights(np.array([1.0, 2.0]), np.array([0.0, 0.1]), 0.001)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
+
+
+def test_grid_layout_evaluation_equals_point_evaluation(site):
+    layout = site["qc_track"].surface.layout
+    x = np.arange(0.5, 0.9, 0.0007)
+    y = np.arange(-0.2, 0.2, 0.0009)
+    top_g, idx_g = layout.evaluate_grid(x, y)
+    xx, yy = np.meshgrid(x, y, indexing="ij")
+    top_p, idx_p = layout.evaluate(xx, yy)
+    np.testing.assert_array_equal(idx_g, idx_p)
+    np.testing.assert_allclose(top_g, top_p, equal_nan=True, atol=1e-15)

@@ -4,10 +4,18 @@ Layout written (see docs/campaign.md)::
 
     campaign.yaml                       manifest: files, instruments, units, sections
     profilometer/<section>.crg          road scans (OpenCRG KRBI, metres)
+    stereo/calibration/pairs.csv, *.png calibration views of the stereo rig
+    stereo/<section>/pairs.csv, *.png   road image pairs with odometry
     truth/site.json                     the generating config, seed and derived facts
     truth/surfaces/<section>.npz        noise-free heights at the scan step (roadtex NPZ)
     truth/surfaces/<section>_labels.npy surface labels (see roadtex.site.sections.LABELS)
     truth/setts_<section>.csv           the sett layout of paving sections
+    truth/stereo/rig.json               true cameras and extrinsics
+    truth/stereo/<section>_poses.csv    true rig poses of each road pair
+
+The campaign is written in parts (``core``, ``stereo_calibration`` and one
+``stereo_<section>`` per stereo run) so a workflow can generate them as
+parallel jobs; :func:`generate_campaign` writes them all.
 
 Everything is a deterministic function of the config and its seed. Files are
 written into a temporary folder first and moved into place at the end, so a
@@ -26,29 +34,55 @@ import numpy as np
 
 import roadtex
 from roadtex.campaign.manifest import MANIFEST, TRUTH_DIR, write_manifest
+from roadtex.site.instruments import stereo_acquisition as stereo
 from roadtex.site.instruments.profilometer import ProfilometerSpec, scan
 from roadtex.site.sections import LABELS, TrailerBlock, build_site
 from roadtex.surface.crg import write_crg
 from roadtex.surface.grid import RoadGrid, save_npz
 
 
-def campaign_files(cfg: dict) -> list[str]:
-    """Relative paths of the files :func:`generate_campaign` writes (for workflow outputs)."""
-    files = [MANIFEST, f"{TRUTH_DIR}/site.json"]
-    for s in cfg["profilometer"]["sections"]:
-        files += [f"profilometer/{s}.crg", f"{TRUTH_DIR}/surfaces/{s}.npz", f"{TRUTH_DIR}/surfaces/{s}_labels.npy"]
-    return files
+SITE_SECTIONS = ("qc_track", "trailer_block", "concrete_block")
 
 
-def _write(cfg: dict, out: Path) -> None:
+def truth_sections(cfg: dict) -> list[str]:
+    """Sections whose true surface is written: those any instrument measures."""
+    wanted = set(cfg["profilometer"]["sections"]) | set(cfg["stereo_rig"]["sections"])
+    return [s for s in SITE_SECTIONS if s in wanted]
+
+
+def parts(cfg: dict) -> list[str]:
+    """Names of the campaign's parts, each a separate generation job."""
+    stereo = list(cfg["stereo_rig"]["sections"])
+    return ["core"] + (["stereo_calibration"] + [f"stereo_{s}" for s in stereo] if stereo else [])
+
+
+def campaign_files(cfg: dict, part: str | None = None) -> list[str]:
+    """Relative paths of the files a part writes (all parts when None); image files excepted,
+    they are listed in the part's pairs.csv."""
+    if part is None:
+        return [f for p in parts(cfg) for f in campaign_files(cfg, p)]
+    if part == "core":
+        files = [MANIFEST, f"{TRUTH_DIR}/site.json"]
+        for s in cfg["profilometer"]["sections"]:
+            files.append(f"profilometer/{s}.crg")
+        for s in truth_sections(cfg):
+            files += [f"{TRUTH_DIR}/surfaces/{s}.npz", f"{TRUTH_DIR}/surfaces/{s}_labels.npy"]
+        return files
+    if part == "stereo_calibration":
+        return [f"{stereo.CALIBRATION_DIR}/pairs.csv", f"{TRUTH_DIR}/stereo/rig.json"]
+    section = part.removeprefix("stereo_")
+    return [f"{stereo.stereo_dir(section)}/pairs.csv", f"{TRUTH_DIR}/stereo/{section}_poses.csv"]
+
+
+def _write_core(cfg: dict, out: Path) -> None:
     seed = int(cfg["seed"])
     site = build_site(cfg, seed)
     prof_cfg = cfg["profilometer"]
     spec = ProfilometerSpec(prof_cfg["dx_mm"] * 1e-3, prof_cfg["noise_rms_mm"] * 1e-3,
                             prof_cfg["dropout_slope_deg"], prof_cfg["dropout_probability"])
     rng_scan = dict(zip(prof_cfg["sections"], np.random.SeedSequence([seed, 1]).spawn(len(prof_cfg["sections"]))))
-    (out / "profilometer").mkdir(parents=True)
-    (out / TRUTH_DIR / "surfaces").mkdir(parents=True)
+    (out / "profilometer").mkdir(parents=True, exist_ok=True)
+    (out / TRUTH_DIR / "surfaces").mkdir(parents=True, exist_ok=True)
     measurements, derived = [], {}
     for name in prof_cfg["sections"]:
         if name not in site:
@@ -60,9 +94,6 @@ def _write(cfg: dict, out: Path) -> None:
             f"roadtex virtual test site, section {name}",
             f"virtual profilometer: step {prof_cfg['dx_mm']} mm, noise {prof_cfg['noise_rms_mm']} mm rms",
         ])
-        save_npz(RoadGrid(z_true, spec.dx_m, spec.dx_m, x[0], y[0], None, {"section": name, "truth": True}),
-                 out / TRUTH_DIR / "surfaces" / f"{name}.npz")
-        np.save(out / TRUTH_DIR / "surfaces" / f"{name}_labels.npy", labels.astype(np.int8))
         measurements.append({
             "id": f"profilometer_{name}", "instrument": "profilometer", "section": name,
             "file": f"profilometer/{name}.crg", "format": "opencrg", "units": {"length": "m", "height": "m"},
@@ -70,6 +101,26 @@ def _write(cfg: dict, out: Path) -> None:
             "metadata": {"noise_rms_mm": prof_cfg["noise_rms_mm"], "model": "roadtex virtual profilometer"},
         })
         derived[name] = {"dropout_fraction": float(np.isnan(z).mean())}
+    for name in truth_sections(cfg):
+        x, y, z_true, labels = site[name].grid(spec.dx_m)
+        save_npz(RoadGrid(z_true, spec.dx_m, spec.dx_m, x[0], y[0], None, {"section": name, "truth": True}),
+                 out / TRUTH_DIR / "surfaces" / f"{name}.npz")
+        np.save(out / TRUTH_DIR / "surfaces" / f"{name}_labels.npy", labels.astype(np.int8))
+    st = cfg["stereo_rig"]
+    if st["sections"]:
+        measurements.append({
+            "id": "stereo_calibration", "instrument": "stereo_rig", "role": "calibration",
+            "file": f"{stereo.CALIBRATION_DIR}/pairs.csv", "format": "image_pairs_csv", "units": {"length": "m"},
+            "metadata": {"pattern": stereo.pattern_metadata(st), "camera": "Point Grey Chameleon CMLN-13S2M (virtual)",
+                         "lens_mm": 6.0},
+        })
+    for name in st["sections"]:
+        measurements.append({
+            "id": f"stereo_{name}", "instrument": "stereo_rig", "role": "road", "section": name,
+            "file": f"{stereo.stereo_dir(name)}/pairs.csv", "format": "image_pairs_csv", "units": {"length": "m"},
+            "metadata": {"calibration": "stereo_calibration", "mount_height_m": st["mount_height_m"],
+                         "odometry": "odometry_m: along-track rig position from the start mark plus the wheel encoder"},
+        })
     for name, sec in site.items():
         d = derived.setdefault(name, {})
         paving = getattr(sec, "surface", None)
@@ -91,17 +142,33 @@ def _write(cfg: dict, out: Path) -> None:
         indent=2, sort_keys=True))
 
 
-def generate_campaign(cfg: dict, out_dir: str | Path) -> Path:
-    """Write the campaign described by the ``campaign`` config block into ``out_dir``.
+def _write_part(cfg: dict, out: Path, part: str) -> None:
+    seed = int(cfg["seed"])
+    if part == "core":
+        _write_core(cfg, out)
+    elif part == "stereo_calibration":
+        stereo.write_calibration(cfg["stereo_rig"], seed, out)
+    elif part.startswith("stereo_") and part.removeprefix("stereo_") in cfg["stereo_rig"]["sections"]:
+        name = part.removeprefix("stereo_")
+        site = build_site(cfg, seed)
+        stereo.write_road_run(cfg["stereo_rig"], seed, site[name], SITE_SECTIONS.index(name), out)
+    else:
+        raise ValueError(f"unknown campaign part {part!r}; parts are {parts(cfg)}")
 
-    Existing files of the same names are replaced; nothing else in ``out_dir``
-    is touched.
+
+def generate_part(cfg: dict, out_dir: str | Path, part: str) -> Path:
+    """Write one part of the campaign (see :func:`parts`) into ``out_dir``.
+
+    Files are written into a temporary folder and moved into place at the
+    end; existing files of the same names are replaced, nothing else in
+    ``out_dir`` is touched.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".generating-", dir=out_dir))
     try:
-        _write(cfg, tmp / "c")
+        (tmp / "c").mkdir()
+        _write_part(cfg, tmp / "c", part)
         for src in sorted((tmp / "c").rglob("*")):
             if src.is_file():
                 dst = out_dir / src.relative_to(tmp / "c")
@@ -110,3 +177,10 @@ def generate_campaign(cfg: dict, out_dir: str | Path) -> Path:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return out_dir
+
+
+def generate_campaign(cfg: dict, out_dir: str | Path) -> Path:
+    """Write the whole campaign described by the ``campaign`` config block into ``out_dir``."""
+    for part in parts(cfg):
+        generate_part(cfg, out_dir, part)
+    return Path(out_dir)

@@ -124,28 +124,56 @@ class PavingLayout:
             top[sl], index[sl] = self._evaluate_flat(px[sl], py[sl])
         return top.reshape(x.shape), index.reshape(x.shape)
 
+    def _sett_top(self, i, px, py):
+        """Top height of sett(s) ``i`` at points, NaN outside the sett."""
+        r_arris = self.spec.arris_radius_m
+        dx, dy = px - self.cx[i], py - self.cy[i]
+        c, s = np.cos(self.rot[i]), np.sin(self.rot[i])
+        u, v = c * dx + s * dy, -s * dx + c * dy
+        a, b = self.a[i], self.b[i]
+        # Signed distance to a rounded rectangle (negative inside) with corner radius r_arris.
+        qx, qy = np.abs(u) - (a - r_arris), np.abs(v) - (b - r_arris)
+        sd = np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0) - r_arris
+        # Quarter-circle arris: the top falls by r_arris at the edge.
+        d = np.clip(r_arris + sd, 0.0, r_arris)
+        drop = r_arris - np.sqrt(np.maximum(r_arris**2 - d**2, 0.0))
+        crown = self.crown[i] * (1 - (u / a) ** 2) * (1 - (v / b) ** 2)
+        h = self.h0[i] + self.gx[i] * u + self.gy[i] * v + crown - drop
+        return np.where(sd < 0, h, np.nan)
+
     def _evaluate_flat(self, px, py):
         _, cand = self._tree.query(np.column_stack([px, py]), k=_CANDIDATES)
         top = np.full(px.size, np.nan)
         index = np.full(px.size, -1, dtype=np.int64)
-        r_arris = self.spec.arris_radius_m
         for k in range(_CANDIDATES):
             i = cand[:, k]
-            dx, dy = px - self.cx[i], py - self.cy[i]
-            c, s = np.cos(self.rot[i]), np.sin(self.rot[i])
-            u, v = c * dx + s * dy, -s * dx + c * dy
-            a, b = self.a[i], self.b[i]
-            # Signed distance to a rounded rectangle (negative inside) with corner radius r_arris.
-            qx, qy = np.abs(u) - (a - r_arris), np.abs(v) - (b - r_arris)
-            sd = np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0) - r_arris
-            inside = sd < 0
-            depth = -sd
-            # Quarter-circle arris: the top falls by r_arris at the edge.
-            d = np.clip(r_arris - depth, 0.0, r_arris)
-            drop = r_arris - np.sqrt(np.maximum(r_arris**2 - d**2, 0.0))
-            crown = self.crown[i] * (1 - (u / a) ** 2) * (1 - (v / b) ** 2)
-            h = self.h0[i] + self.gx[i] * u + self.gy[i] * v + crown - drop
-            better = inside & (np.isnan(top) | (h > top))
+            h = self._sett_top(i, px, py)
+            better = np.isfinite(h) & (np.isnan(top) | (h > top))
             top[better] = h[better]
             index[better] = i[better]
+        return top, index
+
+    def evaluate_grid(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`evaluate` on the grid ``x[:, None], y[None, :]`` (same values).
+
+        Each sett is evaluated only on the grid block under its bounding circle, so
+        every node is visited about once instead of once per candidate sett.
+        """
+        x = np.asarray(x, dtype=np.float64).ravel()
+        y = np.asarray(y, dtype=np.float64).ravel()
+        top = np.full((x.size, y.size), np.nan)
+        index = np.full((x.size, y.size), -1, dtype=np.int64)
+        radius = np.hypot(self.a, self.b)
+        near = ((self.cx + radius >= x[0]) & (self.cx - radius <= x[-1])
+                & (self.cy + radius >= y[0]) & (self.cy - radius <= y[-1]))
+        for i in np.flatnonzero(near):
+            i0, i1 = np.searchsorted(x, [self.cx[i] - radius[i], self.cx[i] + radius[i]])
+            j0, j1 = np.searchsorted(y, [self.cy[i] - radius[i], self.cy[i] + radius[i]])
+            if i1 <= i0 or j1 <= j0:
+                continue
+            h = self._sett_top(i, x[i0:i1, None], y[None, j0:j1])
+            block = top[i0:i1, j0:j1]
+            better = np.isfinite(h) & (np.isnan(block) | (h > block))
+            block[better] = h[better]
+            index[i0:i1, j0:j1][better] = i
         return top, index

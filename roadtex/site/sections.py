@@ -96,6 +96,13 @@ class GridSampler:
     def __init__(self, x1d, y1d):
         self.x1d, self.y1d, self._cache = x1d, y1d, {}
 
+    def layout(self, layout):
+        """Sett tops and indices of a paving layout on the whole grid (cached)."""
+        key = ("layout", id(layout))
+        if key not in self._cache:
+            self._cache[key] = layout.evaluate_grid(self.x1d, self.y1d)
+        return self._cache[key]
+
     def __call__(self, texture, x, y, lam, mask):
         key = (id(texture), lam)
         if key not in self._cache:
@@ -175,7 +182,11 @@ class PavingSurface:
             mask = np.ones(x.shape, dtype=bool)
         sampler = sampler or PointSampler()
         px, py = x[mask], y[mask]
-        top, index = self.layout.evaluate(px, py)
+        if isinstance(sampler, GridSampler):
+            top, index = sampler.layout(self.layout)
+            top, index = top[mask], index[mask]
+        else:
+            top, index = self.layout.evaluate(px, py)
         on_stone = index >= 0
         lab = np.where(on_stone, STONE, JOINT)
         if not heights:

@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 
 from roadtex.errors import InputError
-from roadtex.stereo.images import load_pair
+from roadtex.stereo.images import load_pair, read_pairs_csv
 
 MM_PER_M = 1000.0
 
@@ -738,3 +738,26 @@ def rectify_pair(left: np.ndarray, right: np.ndarray, rect: Mapping[str, Any], *
         out.append(cv2.remap(image.astype(dtype, copy=False), mx, my, interpolation,
                              borderMode=cv2.BORDER_CONSTANT, borderValue=border))
     return out[0], out[1]
+
+
+def calibrate_campaign(campaign, pairs_csv: str | Path, cfg: Mapping[str, Any]) -> StereoCalibration:
+    """Calibrate the rig from a campaign's stereo_rig calibration measurement.
+
+    Parameters
+    ----------
+    campaign : roadtex.campaign.manifest.Campaign
+    pairs_csv : path-like
+        The measurement's file (the pairs CSV); its manifest entry supplies the pattern.
+    cfg : mapping
+        The config's ``stereo.calibration`` block (``min_views``, ``max_rms_px``).
+    """
+    target = Path(pairs_csv).resolve()
+    found = [m for m in campaign.measurements
+             if m.instrument == "stereo_rig" and m.role == "calibration" and m.path.resolve() == target]
+    if not found:
+        raise InputError(campaign.manifest_path, "measurements",
+                         f"no stereo_rig calibration measurement names {pairs_csv}")
+    m = found[0]
+    return calibrate_stereo(read_pairs_csv(m.path), m.metadata["pattern"], min_views=cfg["min_views"],
+                            max_rms_px=cfg["max_rms_px"], source=m.path,
+                            pattern_source=f"{campaign.manifest_path} ({m.id}.metadata.pattern)")

@@ -64,11 +64,18 @@ def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibra
         raise InputError(left, "image size", f"{L.shape[1]} x {L.shape[0]} px, but the calibration is for "
                          f"{calib.image_size[0]} x {calib.image_size[1]} px")
     lr, rr = rectify_pair(L, R, rect)
+    # Rectification leaves pixels with no source image as NaN; a flat fill makes them
+    # texture-less, so correlation rejects them instead of matching an artificial edge.
+    lr = np.where(np.isfinite(lr), lr, np.nanmedian(lr)).astype(np.float32)
+    rr = np.where(np.isfinite(rr), rr, np.nanmedian(rr)).astype(np.float32)
     d_min, d_max = disparity_range(calib, rect, params["depth_min_m"], params["depth_max_m"])
     disp = corr.correlate(lr, rr, subset_px=params["subset_px"], step_px=params["step_px"],
                           d_min=d_min, d_max=d_max, min_zncc=params["min_zncc"])
     pts_rect, quality = tri.disparity_to_points(disp, rect["Q"])
     pts = tri.to_left_camera(pts_rect, rect["R1"])
+    if pts.shape[0] == 0:
+        raise InputError(left, "correlation", f"pair {pair_id}: no point correlated; is the road textured and "
+                         "the disparity range right?")
     pix, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), calib.K1, calib.D1)
     valid_fraction = float(np.mean(disp.valid))
     log.info("pair %s: %d points (%.1f %% of samples valid)", pair_id, pts.shape[0], 100 * valid_fraction)
@@ -130,34 +137,77 @@ def _points_at_pixels(cloud: PairCloud, pixels: np.ndarray, radius_px: float) ->
     return pts, ok
 
 
-def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dict, rng: np.random.Generator
-                   ) -> tuple[list[np.ndarray], list[dict]]:
-    """Pair-to-pair rigid transforms from tracked features (each maps pair i+1 into pair i)."""
+def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dict, rng: np.random.Generator,
+                   odometry_m: np.ndarray) -> tuple[list[np.ndarray], list[dict]]:
+    """Pair-to-pair rigid transforms (each maps pair i+1 into pair i).
+
+    Successive pairs are registered by tracked features. Where their overlap
+    has no texture (a smooth ramp plate), no feature has a 3-D position on
+    both sides; that link is then dead-reckoned as a real trailer would: a
+    pure translation by the odometry increment along the mean travel
+    direction of the links that did register. Each link's method is reported.
+
+    Raises
+    ------
+    InputError
+        If no link at all can be registered from features.
+    """
     feats = [_features(load_gray(p), params["max_features"]) for p in left_images]
-    relative, report = [], []
+    fits: list[RigidFit | None] = []
+    report = []
     for i in range(len(clouds) - 1):
         (pa, da), (pb, db) = feats[i], feats[i + 1]
         m = _match(da, db, params["ratio"])
-        xa, oka = _points_at_pixels(clouds[i], pa[m[:, 0]], params["lookup_radius_px"]) if len(m) else (None, [])
-        xb, okb = _points_at_pixels(clouds[i + 1], pb[m[:, 1]], params["lookup_radius_px"]) if len(m) else (None, [])
-        ok = np.asarray(oka) & np.asarray(okb) if len(m) else np.zeros(0, bool)
-        try:
-            fit: RigidFit = ransac_rigid(xb[ok], xa[ok], params["ransac_threshold_mm"] * 1e-3, rng,
-                                         iterations=params["ransac_iterations"], min_inliers=params["min_inliers"])
-        except (ValueError, TypeError) as exc:
-            raise InputError(left_images[i + 1], "registration",
-                             f"pair {clouds[i + 1].pair_id} could not be registered to pair {clouds[i].pair_id}: "
-                             f"{exc}; check the overlap of successive pairs") from exc
-        relative.append(fit.transform)
-        report.append({"pair": clouds[i + 1].pair_id, "to": clouds[i].pair_id, "matches": int(len(m)),
-                       "with_3d": int(ok.sum()), "inliers": fit.n_inliers, "rms_mm": fit.rms_m * 1e3})
-        log.info("registered %s -> %s: %d inliers of %d, rms %.3f mm", clouds[i + 1].pair_id, clouds[i].pair_id,
-                 fit.n_inliers, int(ok.sum()), fit.rms_m * 1e3)
+        entry = {"pair": clouds[i + 1].pair_id, "to": clouds[i].pair_id, "matches": int(len(m)), "with_3d": 0}
+        fit = None
+        if len(m):
+            xa, oka = _points_at_pixels(clouds[i], pa[m[:, 0]], params["lookup_radius_px"])
+            xb, okb = _points_at_pixels(clouds[i + 1], pb[m[:, 1]], params["lookup_radius_px"])
+            ok = oka & okb
+            entry["with_3d"] = int(ok.sum())
+            try:
+                fit = ransac_rigid(xb[ok], xa[ok], params["ransac_threshold_mm"] * 1e-3, rng,
+                                   iterations=params["ransac_iterations"], min_inliers=params["min_inliers"])
+            except ValueError as exc:
+                entry["failure"] = str(exc)
+        if fit is not None:
+            entry.update(method="features", inliers=fit.n_inliers, rms_mm=fit.rms_m * 1e3)
+            log.info("registered %s -> %s: %d inliers of %d, rms %.3f mm", entry["pair"], entry["to"],
+                     fit.n_inliers, entry["with_3d"], fit.rms_m * 1e3)
+        fits.append(fit)
+        report.append(entry)
+    good = [f.transform[:3, 3] for f in fits if f is not None]
+    if not good:
+        raise InputError(left_images[0], "registration", "no pair could be registered to its neighbour from image "
+                         "features; check the overlap of successive pairs and the texture of the road")
+    direction = np.mean([t / np.linalg.norm(t) for t in good], axis=0)
+    direction /= np.linalg.norm(direction)
+    relative = []
+    for i, fit in enumerate(fits):
+        if fit is not None:
+            relative.append(fit.transform)
+            continue
+        t = np.eye(4)
+        # Transforms map pair i+1 into pair i, so the camera centre of pair i+1 lies ahead.
+        t[:3, 3] = direction * float(odometry_m[i + 1] - odometry_m[i])
+        relative.append(t)
+        report[i].update(method="odometry", inliers=0, rms_mm=None)
+        log.warning("%s -> %s: no textured overlap (%s); dead-reckoned from odometry", report[i]["pair"],
+                    report[i]["to"], report[i].get("failure", "no matches"))
     return relative, report
 
 
+def rig_centre_in_left(calib: StereoCalibration) -> np.ndarray:
+    """Midpoint of the two optical centres in the left camera's frame.
+
+    The rig's reference point, which odometry and the run's centre line refer
+    to; the right camera's centre in the left frame is -R^T T.
+    """
+    return 0.5 * (-calib.R.T @ calib.T.ravel())
+
+
 def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: np.ndarray, section: dict,
-               params: dict, ramp: RampModel) -> tuple[RoadGrid, pd.DataFrame, dict]:
+               params: dict, ramp: RampModel, rig_centre: np.ndarray) -> tuple[RoadGrid, pd.DataFrame, dict]:
     """Merge registered clouds into a levelled 1 mm road grid with modelled ramps.
 
     Returns
@@ -165,13 +215,13 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
     grid : RoadGrid
     poses : DataFrame
         Left-camera pose of every pair in the road frame (world-from-camera
-        rotation ``r00``..``r22`` and centre ``tx_m``, ``ty_m``, ``tz_m``) with
-        the odometry.
+        rotation ``r00``..``r22`` and centre ``tx_m``, ``ty_m``, ``tz_m``), the
+        rig centre ``rig_x_m``, ``rig_y_m``, ``rig_z_m`` and the odometry.
     report : dict
         Drift against odometry, holes, ramp completion.
     """
     poses = chain(relative)
-    centres = np.array([p[:3, 3] for p in poses])
+    centres = np.array([apply(p, rig_centre[None, :])[0] for p in poses])
     t_road = road_frame(clouds[0].points, centres, float(odometry_m[0]))
     world = [t_road @ p for p in poses]
     pts = np.vstack([apply(w, c.points) for w, c in zip(world, clouds)])
@@ -187,7 +237,7 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
                             meta={"source_format": "stereo", "pairs": len(clouds)})
     measured_missing = grid.missing_fraction
     grid, ramp_report = complete_ramps(grid, section.get("segments", []), ramp)
-    centres_road = np.array([w[:3, 3] for w in world])
+    centres_road = np.array([apply(w, rig_centre[None, :])[0] for w in world])
     along = centres_road[:, 0]
     # Odometry has its own scale error (tyre radius), so compare shapes: fit
     # odometry = a + s * registered, and report s and what the line leaves (the random
@@ -200,8 +250,10 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
     rows = []
     for c, w, od in zip(clouds, world, odometry_m):
         r = w[:3, :3]
+        rc = apply(w, rig_centre[None, :])[0]
         rows.append({"pair_id": c.pair_id, **{f"r{i}{j}": r[i, j] for i in range(3) for j in range(3)},
-                     "tx_m": w[0, 3], "ty_m": w[1, 3], "tz_m": w[2, 3], "odometry_m": od})
+                     "tx_m": w[0, 3], "ty_m": w[1, 3], "tz_m": w[2, 3],
+                     "rig_x_m": rc[0], "rig_y_m": rc[1], "rig_z_m": rc[2], "odometry_m": od})
     report = {
         "pairs": len(clouds),
         "points": int(pts.shape[0]),
@@ -215,6 +267,7 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
         "odometry_residual_max_mm": float(np.abs(resid).max() * 1e3),
         "lateral_excursion_mm": float(np.ptp(centres_road[:, 1]) * 1e3),
         "registered_length_m": float(along[-1] - along[0]),
+        "links_dead_reckoned": int(sum(1 for t in relative if np.allclose(t[:3, :3], np.eye(3)))),
         "odometry_length_m": float(odometry_m[-1] - odometry_m[0]),
     }
     return grid, pd.DataFrame(rows), report
@@ -222,4 +275,62 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
 
 def calibration_and_rectification(path: str | Path, alpha: float) -> tuple[StereoCalibration, dict]:
     calib = StereoCalibration.from_json(path)
-    return calib, rectify(calib, alpha)
+    # The cameras are toed in to converge on the road; keeping the rectified principal
+    # points apart (no CALIB_ZERO_DISPARITY) keeps the road near zero disparity, so the
+    # whole common field is correlated instead of losing a strip as wide as f b / Z.
+    return calib, rectify(calib, alpha, zero_disparity=False)
+
+
+def _ramp_model(cfg: dict) -> RampModel:
+    return RampModel(min_measured_fraction=cfg["min_measured_fraction"], edge_window_m=cfg["edge_window_mm"] * 1e-3,
+                     top_percentile=cfg["top_percentile"])
+
+
+def section_clouds(campaign, section: str, calibration_json: str | Path, params: dict) -> list[PairCloud]:
+    """Dense clouds of every image pair of a section's stereo measurement.
+
+    ``params`` is the config's ``stereo`` block.
+    """
+    from roadtex.stereo.images import read_pairs_csv
+
+    m = campaign.stereo_road(section)
+    if m is None:
+        raise InputError(campaign.manifest_path, "measurements", f"section {section!r} has no stereo_rig road measurement")
+    calib, rect = calibration_and_rectification(calibration_json, params["calibration"]["rectify_alpha"])
+    pairs = read_pairs_csv(m.path)
+    return [reconstruct_pair(p.pair_id, p.left, p.right, calib, rect, params["correlation"]) for p in pairs]
+
+
+def read_odometry(path: Path, n_pairs: int) -> np.ndarray:
+    """The ``odometry_m`` column of a stereo pairs CSV, validated."""
+    try:
+        df = pd.read_csv(path)
+    except Exception as exc:  # pandas raises several types for damaged CSVs
+        raise InputError(path, "file", f"not a readable CSV ({exc})") from exc
+    if "odometry_m" not in df.columns:
+        raise InputError(path, "odometry_m", "column missing; road pairs need the rig's along-track position")
+    odo = pd.to_numeric(df["odometry_m"], errors="coerce").to_numpy()
+    if odo.size != n_pairs or not np.isfinite(odo).all():
+        raise InputError(path, "odometry_m", "must be a finite number for every pair")
+    if np.any(np.diff(odo) <= 0):
+        raise InputError(path, "odometry_m", "must increase from pair to pair (the rig moves forward)")
+    return odo
+
+
+def section_road(campaign, section: str, clouds: list[PairCloud], calibration_json: str | Path, params: dict,
+                 seed: int) -> tuple[RoadGrid, pd.DataFrame, dict, list[dict]]:
+    """Register a section's clouds and build its road grid (see :func:`build_road`)."""
+    from roadtex.stereo.images import read_pairs_csv
+
+    m = campaign.stereo_road(section)
+    pairs = read_pairs_csv(m.path)
+    if [p.pair_id for p in pairs] != [c.pair_id for c in clouds]:
+        raise InputError(m.path, "pair_id", "the pairs differ from those of the correlated clouds; re-run correlation")
+    odo = read_odometry(m.path, len(pairs))
+    calib = StereoCalibration.from_json(calibration_json)
+    relative, reg_report = register_pairs([p.left for p in pairs], clouds, params["registration"],
+                                          np.random.default_rng(seed), odo)
+    grid, poses, report = build_road(clouds, relative, odo, campaign.sections[section], params["interpolation"],
+                                     _ramp_model(params["ramp_model"]), rig_centre_in_left(calib))
+    grid.meta.update({"section": section, "measurement_id": m.id, "instrument": "stereo_rig", "source": str(m.path)})
+    return grid, poses, report, reg_report

@@ -47,7 +47,17 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
     # A Welch segment cannot be longer than the road; fall back to the whole profile.
     if seg is not None and seg >= grid.length:
         seg = None
-    n, g, info = profile_psd(grid.z, grid.dx, segment_length=seg, window=psd_cfg["window"])
+    # Scattered dropouts filled with a plane would lift the short-wave tail of the 2-D
+    # spectrum; interpolating them first keeps it (the filled fraction is reported).
+    z_filled, n_filled = fill_holes(grid.z)
+    try:
+        n, g, info = profile_psd(grid.z, grid.dx, segment_length=seg, window=psd_cfg["window"])
+        psd_filled = False
+    except ValueError:
+        # Holes longer than the PSD bridges in every lane (a stereo grid's untextured
+        # patches): take the spectrum of the interpolated grid and say so.
+        n, g, info = profile_psd(z_filled, grid.dx, segment_length=seg, window=psd_cfg["window"])
+        psd_filled = True
     try:
         cls = iso8608.classify_profile_psd(n, g, band_cpm=tuple(psd_cfg["iso_band_cpm"]))
         iso_note = ""
@@ -56,10 +66,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         cls = {"gd0_m3": None, "iso_class": None, "waviness": None, "gd0_free_m3": None,
                "band_cpm": (None, None), "n_points": 0}
         iso_note = str(exc)
-    # Scattered dropouts filled with a plane would lift the short-wave tail of the 2-D
-    # spectrum; interpolating them first keeps it (the filled fraction is reported).
-    z2d, n_filled = fill_holes(grid.z)
-    q, c, info2 = area_psd_radial(z2d, grid.dx, grid.dy, window=psd_cfg["window"],
+    q, c, info2 = area_psd_radial(z_filled, grid.dx, grid.dy, window=psd_cfg["window"],
                                   nbins=psd_cfg["radial_bins"], spacing="log")
     lanes = iri_mod.iri_lanes(grid.z, grid.dx, max_gap_m=iri_cfg["max_gap_mm"] * 1e-3,
                               speed_kmh=iri_cfg["speed_kmh"])
@@ -86,6 +93,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         "iso_note": iso_note,
         "psd_segment_length_m": seg,
         "psd_lanes_used": info["lanes_used"],
+        "psd_on_filled_grid": psd_filled,
         "iri_speed_kmh": iri_cfg["speed_kmh"],
         "iri_mean_m_per_km": float(valid_iri.mean()) if valid_iri.size else None,
         "iri_min_m_per_km": float(valid_iri.min()) if valid_iri.size else None,

@@ -11,8 +11,19 @@ from roadtex.surface.grid import RoadGrid, load_npz
 _STEP_RTOL = 1e-3
 
 
+def import_stereo_road(campaign: Campaign, section: str, grid_path) -> RoadGrid:
+    """The road grid the stereo stage reconstructed for ``section``."""
+    m = campaign.stereo_road(section)
+    if m is None:
+        raise InputError(campaign.manifest_path, "measurements", f"section {section!r} has no stereo images")
+    grid = load_npz(grid_path)
+    grid.meta.update({"section": section, "measurement_id": m.id, "instrument": m.instrument,
+                      "source": str(m.path), "source_format": "stereo"})
+    return grid
+
+
 def import_road(campaign: Campaign, section: str) -> RoadGrid:
-    """Read the road measurement of ``section`` and check it against the manifest.
+    """Read the profilometer measurement of ``section`` and check it against the manifest.
 
     Raises
     ------

@@ -14,7 +14,25 @@ import numpy as np
 from scipy import ndimage
 
 from roadtex.surface.grid import RoadGrid
+from roadtex.surface.holes import fill_holes
 from roadtex.surface.psd import profile_psd
+
+# The PSD comparison uses rows measured on more than this share of their nodes.
+_PSD_MIN_ROW_COVERAGE = 0.9
+_PSD_MIN_ROWS = 64
+
+
+def _longest_run(mask: np.ndarray) -> tuple[int, int]:
+    best, start, run_start = (0, 0), None, None
+    for i, v in enumerate(np.append(mask, False)):
+        if v and run_start is None:
+            run_start = i
+        elif not v and run_start is not None:
+            if i - run_start > best[1]:
+                best = (run_start, i - run_start)
+            run_start = None
+    return best
+
 
 # Gauss-Newton iterations of the rigid alignment; it converges in a handful from the
 # odometry-based start (offsets of a few mm).
@@ -37,7 +55,37 @@ def _sampler(truth: RoadGrid):
     return h
 
 
+def _smooth(z: np.ndarray, sigma_cells: float) -> np.ndarray:
+    """NaN-aware Gaussian smoothing."""
+    ok = np.isfinite(z)
+    num = ndimage.gaussian_filter(np.where(ok, z, 0.0), sigma_cells)
+    den = ndimage.gaussian_filter(ok.astype(float), sigma_cells)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(ok, num / den, np.nan)
+
+
+# Coarse-to-fine smoothing (m) of the alignment: a smooth surface has a wide basin of
+# convergence (offsets of centimetres), the raw one the precise minimum.
+_ALIGN_SCALES_M = (0.012, 0.004, 0.0)
+
+
 def align_to_truth(measured: RoadGrid, truth: RoadGrid, mask: np.ndarray | None = None) -> np.ndarray:
+    """Rigid transform (4x4) taking measured points onto the true surface, coarse to fine."""
+    params = np.zeros(6)
+    for scale in _ALIGN_SCALES_M:
+        if scale > 0:
+            m = measured.with_z(_smooth(measured.z, scale / measured.dx))
+            t = truth.with_z(_smooth(truth.z, scale / truth.dx))
+        else:
+            m, t = measured, truth
+        params = _align(m, t, mask, params)
+    out = np.eye(4)
+    out[:3, :3] = _rotation(*params[:3])
+    out[:3, 3] = params[3:]
+    return out
+
+
+def _align(measured: RoadGrid, truth: RoadGrid, mask, params) -> np.ndarray:
     """Rigid transform (4x4) taking measured points onto the true surface.
 
     Minimises the height residual z' - h_true(x', y') of the transformed
@@ -50,11 +98,14 @@ def align_to_truth(measured: RoadGrid, truth: RoadGrid, mask: np.ndarray | None 
         Measured nodes to use (default: all finite, not modelled).
     """
     xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
-    use = np.isfinite(measured.z) & ~measured.modelled if mask is None else mask
+    use = np.isfinite(measured.z) & ~measured.modelled if mask is None else mask & np.isfinite(measured.z)
     p = np.column_stack([xx[use], yy[use], measured.z[use]])
     h = _sampler(truth)
     gx_grid, gy_grid = np.gradient(np.where(np.isfinite(truth.z), truth.z, np.nanmean(truth.z)), truth.dx, truth.dy)
-    params = np.zeros(6)
+    params = params.copy()
+    if not params.any():
+        # Start from the mean height offset: the rest is small for a measured road frame.
+        params[5] = float(np.mean(h(p[:, 0], p[:, 1]) - p[:, 2]))
     for _ in range(_ALIGN_ITERATIONS):
         r = _rotation(*params[:3])
         q = p @ r.T + params[3:]
@@ -72,10 +123,7 @@ def align_to_truth(measured: RoadGrid, truth: RoadGrid, mask: np.ndarray | None 
         params += step
         if np.abs(step).max() < _ALIGN_TOL:
             break
-    t = np.eye(4)
-    t[:3, :3] = _rotation(*params[:3])
-    t[:3, 3] = params[3:]
-    return t
+    return params
 
 
 def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray, stone_label: int,
@@ -108,13 +156,20 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
     measured_stone = interior & np.isfinite(err) & ~measured.modelled
     e = err[measured_stone]
     # PSDs of the measured grid and of the truth's own grid over the same area: no
-    # re-interpolation of the truth, which would itself low-pass the short waves.
-    x_al, y_al = p[:, 0].reshape(measured.shape), p[:, 1].reshape(measured.shape)
-    ok = np.isfinite(measured.z) & ~measured.modelled
-    i0, i1 = np.searchsorted(truth.x, [np.nanmin(x_al[ok]), np.nanmax(x_al[ok])])
-    j0, j1 = np.searchsorted(truth.y, [np.nanmin(y_al[ok]), np.nanmax(y_al[ok])])
-    n, g_meas, _ = profile_psd(np.where(measured.modelled, np.nan, measured.z), measured.dx, window="hann",
-                               min_valid_fraction=0.5)
+    # re-interpolation of the truth, which would itself low-pass the short waves. The
+    # area is the longest stretch of rows that is measured (not modelled) almost
+    # everywhere; its few holes are interpolated.
+    good = np.isfinite(measured.z) & ~measured.modelled
+    rows = good.mean(axis=1) > _PSD_MIN_ROW_COVERAGE
+    start, length = _longest_run(rows)
+    if length < _PSD_MIN_ROWS:
+        raise ValueError(f"no measured stretch of at least {_PSD_MIN_ROWS} rows for the PSD comparison")
+    sub = slice(start, start + length)
+    z_sub, _ = fill_holes(np.where(good[sub], measured.z[sub], np.nan))
+    x_al, y_al = p[:, 0].reshape(measured.shape)[sub], p[:, 1].reshape(measured.shape)[sub]
+    i0, i1 = np.searchsorted(truth.x, [np.nanmin(x_al), np.nanmax(x_al)])
+    j0, j1 = np.searchsorted(truth.y, [np.nanmin(y_al), np.nanmax(y_al)])
+    n, g_meas, _ = profile_psd(z_sub, measured.dx, window="hann")
     _, g_true, _ = profile_psd(truth.z[i0:i1, j0:j1], truth.dx, window="hann", min_valid_fraction=0.5)
     n_true = np.fft.rfftfreq(i1 - i0, truth.dx)[1:g_true.size + 1]
     g_true = np.interp(n, n_true, g_true)
@@ -137,6 +192,7 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
         "psd_ratio_octaves": ratios,
         "psd_max_deviation": float(max(abs(r - 1) for r in ratios)) if ratios else None,
         "psd_band_m": list(band_m),
+        "psd_stretch_m": [float(measured.x[start]), float(measured.x[start + length - 1])],
     }
     return metrics, err, t
 
@@ -154,3 +210,52 @@ def drift(est_centres: np.ndarray, true_centres: np.ndarray, t_align: np.ndarray
     travelled = float(np.linalg.norm(true_centres[-1] - true_centres[0]))
     return {"drift_end_mm": float(d[-1] * 1e3), "drift_max_mm": float(d.max() * 1e3),
             "travelled_m": travelled, "drift_per_m_mm": float(d[-1] * 1e3 / travelled) if travelled else None}
+
+
+# Acceptance limits of the stereo measurement (the issue's validation targets).
+TARGETS = {
+    "rms_stereo_px": 0.3,
+    "focal_error_pct": 0.5,
+    "baseline_error_pct": 0.5,
+    "stone_rms_error_mm": 0.3,
+    "stone_coverage": 0.9,
+    "psd_max_deviation": 0.2,
+    "drift_end_mm": 2.0,
+}
+
+
+def calibration_accuracy(calib, rig: dict) -> dict:
+    """Calibrated intrinsics and baseline against the true rig (``truth/stereo/rig.json``)."""
+    kl, kr = np.asarray(rig["left"]["K"]), np.asarray(rig["right"]["K"])
+    f_err = [100 * abs(calib.K1[0, 0] / kl[0, 0] - 1), 100 * abs(calib.K2[0, 0] / kr[0, 0] - 1)]
+    return {
+        "rms_stereo_px": float(calib.rms_stereo_px),
+        "focal_error_pct": float(max(f_err)),
+        "principal_point_error_px": float(max(np.hypot(*(calib.K1[:2, 2] - kl[:2, 2])),
+                                              np.hypot(*(calib.K2[:2, 2] - kr[:2, 2])))),
+        "baseline_m": float(calib.baseline_m),
+        "baseline_true_m": float(rig["baseline_m"]),
+        "baseline_error_pct": float(100 * abs(calib.baseline_m / rig["baseline_m"] - 1)),
+    }
+
+
+def validate_section(calib, rig: dict, grid: RoadGrid, poses, truth: RoadGrid, labels: np.ndarray,
+                     true_poses, stone_label: int) -> dict:
+    """All accuracy figures of one section's stereo measurement, with pass flags."""
+    road, err, t = road_accuracy(grid, truth, labels, stone_label)
+    est = poses[["rig_x_m", "rig_y_m", "rig_z_m"]].to_numpy()
+    true = 0.5 * (true_poses[["left_cx_m", "left_cy_m", "left_cz_m"]].to_numpy()
+                  + true_poses[["right_cx_m", "right_cy_m", "right_cz_m"]].to_numpy())
+    d = drift(est, true, t)
+    e = err[np.isfinite(err) & ~grid.modelled]
+    hist, edges = np.histogram(np.clip(e * 1e3, -3, 3), bins=60, range=(-3, 3))
+    est_al = est @ t[:3, :3].T + t[:3, 3]
+    along = np.linalg.norm((est_al - true) - (est_al - true)[0], axis=1)
+    out = {**calibration_accuracy(calib, rig), **road, **d,
+           "error_histogram_mm": {"counts": hist.tolist(), "edges": edges.tolist()},
+           "drift_along_run": {"x_m": true[:, 0].tolist(), "error_mm": (along * 1e3).tolist()},
+           "modelled_fraction": grid.modelled_fraction, "missing_fraction": grid.missing_fraction}
+    out["targets"] = TARGETS
+    out["pass"] = {k: (out[k] is not None and (out[k] >= v if k == "stone_coverage" else out[k] <= v))
+                   for k, v in TARGETS.items()}
+    return out

@@ -1,5 +1,6 @@
 # The campaign: generated from the virtual test site unless config.campaign.path
-# points at a user's campaign (then nothing is generated).
+# points at a user's campaign (then nothing is generated). Generation is split in
+# parts (core, stereo calibration, one stereo run per section) that run as parallel jobs.
 
 if GENERATED:
 
@@ -7,12 +8,46 @@ if GENERATED:
 
     rule generate_campaign:
         output:
-            [f"{CAMPAIGN_DIR}/{f}" for f in campaign_files(config["campaign"])],
+            [f"{CAMPAIGN_DIR}/{f}" for f in campaign_files(SITE_CONFIG, "core")],
         log:
-            "results/logs/generate_campaign.log",
+            "results/logs/generate_campaign/core.log",
         benchmark:
-            "results/benchmarks/generate_campaign.tsv"
+            "results/benchmarks/generate_campaign/core.tsv"
         params:
-            campaign={**config["campaign"], "seed": config["seed"]},
+            campaign=SITE_CONFIG,
+            part="core",
+            out_dir=CAMPAIGN_DIR,
+        script:
+            "../../scripts/generate_campaign.py"
+
+    rule generate_stereo_calibration:
+        output:
+            [
+                f"{CAMPAIGN_DIR}/{f}"
+                for f in campaign_files(SITE_CONFIG, "stereo_calibration")
+            ],
+        log:
+            "results/logs/generate_campaign/stereo_calibration.log",
+        benchmark:
+            "results/benchmarks/generate_campaign/stereo_calibration.tsv"
+        params:
+            campaign=SITE_CONFIG,
+            part="stereo_calibration",
+            out_dir=CAMPAIGN_DIR,
+        script:
+            "../../scripts/generate_campaign.py"
+
+    rule generate_stereo_run:
+        output:
+            pairs=f"{CAMPAIGN_DIR}/stereo/{{section}}/pairs.csv",
+            truth=f"{CAMPAIGN_DIR}/truth/stereo/{{section}}_poses.csv",
+        log:
+            "results/logs/generate_campaign/stereo_{section}.log",
+        benchmark:
+            "results/benchmarks/generate_campaign/stereo_{section}.tsv"
+        params:
+            campaign=SITE_CONFIG,
+            part=lambda w: f"stereo_{w.section}",
+            out_dir=CAMPAIGN_DIR,
         script:
             "../../scripts/generate_campaign.py"

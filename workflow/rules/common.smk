@@ -18,12 +18,44 @@ def _fmt_mm(value):
     return f"{float(value):g}"
 
 
+SOURCE = config["road"]["source"]
+STEREO_STEP = _fmt_mm(config["stereo"]["interpolation"]["step_mm"])
+
+
+def _choose(section, has_profile, has_stereo):
+    """Which measurement feeds a section's road products (config road.source)."""
+    if SOURCE == "stereo" or (SOURCE == "auto" and has_stereo):
+        if not has_stereo:
+            raise WorkflowError(
+                f"road.source is stereo but section {section} has no stereo images in {MANIFEST}"
+            )
+        return "stereo"
+    if not has_profile:
+        raise WorkflowError(
+            f"road.source is {SOURCE} but section {section} has no profilometer measurement in {MANIFEST}"
+        )
+    return "profilometer"
+
+
 if GENERATED:
-    _ROAD_SECTIONS = list(config["campaign"]["profilometer"]["sections"])
+    SITE_CONFIG = {**config["campaign"], "seed": config["seed"]}
+    _PROF = list(config["campaign"]["profilometer"]["sections"])
+    STEREO_SECTIONS = list(config["campaign"]["stereo_rig"]["sections"])
+    _ROAD_SECTIONS = _PROF + [s for s in STEREO_SECTIONS if s not in _PROF]
+    _SOURCE = {s: _choose(s, s in _PROF, s in STEREO_SECTIONS) for s in _ROAD_SECTIONS}
     _NATIVE = {
-        s: _fmt_mm(config["campaign"]["profilometer"]["dx_mm"]) for s in _ROAD_SECTIONS
+        s: (
+            STEREO_STEP
+            if _SOURCE[s] == "stereo"
+            else _fmt_mm(config["campaign"]["profilometer"]["dx_mm"])
+        )
+        for s in _ROAD_SECTIONS
     }
-    _ROAD_FILES = {s: f"{CAMPAIGN_DIR}/profilometer/{s}.crg" for s in _ROAD_SECTIONS}
+    _ROAD_FILES = {s: f"{CAMPAIGN_DIR}/profilometer/{s}.crg" for s in _PROF}
+    _STEREO_FILES = {s: f"{CAMPAIGN_DIR}/stereo/{s}/pairs.csv" for s in STEREO_SECTIONS}
+    STEREO_CALIBRATION = (
+        f"{CAMPAIGN_DIR}/stereo/calibration/pairs.csv" if STEREO_SECTIONS else None
+    )
 else:
     # A user's campaign exists before the run: validate it now so a bad manifest
     # fails before any job starts, naming the file and the field.
@@ -32,15 +64,32 @@ else:
     except InputError as exc:
         raise WorkflowError(f"invalid campaign: {exc}")
     _ROAD_SECTIONS = _CAMPAIGN.road_sections()
-    _NATIVE, _ROAD_FILES = {}, {}
+    _NATIVE, _ROAD_FILES, _STEREO_FILES, _SOURCE = {}, {}, {}, {}
     for _s in _ROAD_SECTIONS:
-        _m = _CAMPAIGN.road_measurement(_s)
-        if _m.dx_mm is None:
-            raise WorkflowError(
-                f"invalid campaign: {MANIFEST}: measurement {_m.id}: dx_mm is required for road measurements"
-            )
-        _NATIVE[_s] = _fmt_mm(_m.dx_mm)
-        _ROAD_FILES[_s] = str(_m.path)
+        _st = _CAMPAIGN.stereo_road(_s)
+        _prof = _CAMPAIGN.by_instrument("profilometer", _s)
+        _SOURCE[_s] = _choose(_s, bool(_prof), _st is not None)
+        if _st is not None:
+            _STEREO_FILES[_s] = str(_st.path)
+        if _prof:
+            _m = _CAMPAIGN.road_measurement(_s)
+            if _m.dx_mm is None:
+                raise WorkflowError(
+                    f"invalid campaign: {MANIFEST}: measurement {_m.id}: dx_mm is required for road measurements"
+                )
+            _ROAD_FILES[_s] = str(_m.path)
+        _NATIVE[_s] = (
+            STEREO_STEP
+            if _SOURCE[_s] == "stereo"
+            else _fmt_mm(_CAMPAIGN.road_measurement(_s).dx_mm)
+        )
+    STEREO_SECTIONS = [s for s in _ROAD_SECTIONS if s in _STEREO_FILES]
+    _cals = {_CAMPAIGN.stereo_road(s).metadata["calibration"] for s in STEREO_SECTIONS}
+    if len(_cals) > 1:
+        raise WorkflowError(
+            f"invalid campaign: {MANIFEST}: stereo sections use several calibrations {sorted(_cals)}; one per campaign is supported"
+        )
+    STEREO_CALIBRATION = str(_CAMPAIGN.measurement(_cals.pop()).path) if _cals else None
 
 if config["road"]["sections"] is not None:
     _unknown = set(config["road"]["sections"]) - set(_ROAD_SECTIONS)
@@ -70,8 +119,19 @@ def subsampled_resolutions():
     )
 
 
+def road_source(section):
+    return _SOURCE[section]
+
+
 def road_file(wildcards):
+    """The file a section's road grid is imported from: the profilometer scan or the stereo grid."""
+    if _SOURCE[wildcards.section] == "stereo":
+        return f"results/stereo/{wildcards.section}/grid.npz"
     return _ROAD_FILES[wildcards.section]
+
+
+def stereo_pairs(wildcards):
+    return _STEREO_FILES[wildcards.section]
 
 
 def road_targets():
@@ -90,7 +150,25 @@ def validation_targets():
     # Only a generated campaign has ground truth; a user's campaign is never validated.
     if not GENERATED:
         return []
-    return [f"results/validation/road_{s}.json" for s in ROAD_SECTIONS]
+    out = [
+        f"results/validation/road_{s}.json"
+        for s in ROAD_SECTIONS
+        if _SOURCE[s] == "profilometer"
+    ]
+    if any(_SOURCE[s] == "stereo" for s in ROAD_SECTIONS):
+        out += [
+            "results/tables/measurement_accuracy.csv",
+            "results/figures/measurement_accuracy.png",
+        ]
+    return out
+
+
+def stereo_targets():
+    return [
+        f"results/stereo/{s}/report.json"
+        for s in ROAD_SECTIONS
+        if _SOURCE[s] == "stereo"
+    ]
 
 
 def _regex_alternatives(values):

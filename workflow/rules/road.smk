@@ -14,6 +14,8 @@ rule import_road:
         "results/benchmarks/import_road/{section}_{res}mm.tsv"
     wildcard_constraints:
         res=_regex_alternatives(_NATIVE_SET),
+    params:
+        source=lambda w: road_source(w.section),
     script:
         "../../scripts/import_road.py"
 

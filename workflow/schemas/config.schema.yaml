@@ -6,7 +6,7 @@ description: >
   Defaults are those of the full study.
 type: object
 additionalProperties: false
-required: [seed, campaign, road]
+required: [seed, campaign, stereo, road]
 properties:
   seed:
     type: integer
@@ -114,11 +114,101 @@ properties:
           dropout_slope_deg: {type: number, minimum: 0, maximum: 90, default: 60, description: Surfaces steeper than this may return no height.}
           dropout_probability: {type: number, minimum: 0, maximum: 1, default: 0.3, description: Probability of a dropout on such a surface.}
 
+      stereo_rig:
+        type: object
+        description: Virtual stereo rig (two Point Grey Chameleon cameras, 6 mm lenses) behind the wheel.
+        additionalProperties: false
+        properties:
+          sections:
+            type: array
+            items: {enum: [qc_track, trailer_block]}
+            uniqueItems: true
+            default: [qc_track, trailer_block]
+            description: Sections the rig photographs (empty for none).
+          baseline_m: {type: number, exclusiveMinimum: 0, default: 0.12, description: Distance between the optical centres.}
+          mount_height_m: {type: number, exclusiveMinimum: 0, default: 0.5, description: Height of the rig above the road; the optical axes converge there.}
+          overlap: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: Along-track overlap of successive fields.}
+          sensor_scale:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 1
+            default: 1.0
+            description: "1: the Chameleon's 1296 x 964 px of 3.75 um; below 1, a coarser sensor with the same field (fast test runs)."
+          calibration:
+            type: object
+            description: The calibration session.
+            additionalProperties: false
+            properties:
+              views: {type: integer, minimum: 3, default: 14, description: Poses of the printed asymmetric circle sheet.}
+              spacing_mm: {type: number, exclusiveMinimum: 0, default: 20, description: "Grid spacing s: circles at ((2j + i mod 2) s, i s)."}
+              circle_diameter_mm: {type: number, exclusiveMinimum: 0, default: 10, description: Printed circle diameter.}
+          odometry:
+            type: object
+            description: The trailer's wheel encoder.
+            additionalProperties: false
+            properties:
+              scale_error_sd: {type: number, minimum: 0, default: 0.01, description: Relative scale error of a run (tyre radius).}
+              noise_mm: {type: number, minimum: 0, default: 2.0, description: Error of each increment between pairs.}
+  stereo:
+    type: object
+    description: Stereo processing (calibration, correlation, registration, interpolation, ramp model).
+    additionalProperties: false
+    properties:
+      calibration:
+        type: object
+        description: Calibration of each camera and of the pair.
+        additionalProperties: false
+        properties:
+          min_views: {type: integer, minimum: 3, default: 8, description: Fewest views with the pattern found in both images.}
+          max_rms_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: Largest acceptable stereo reprojection RMS.}
+          rectify_alpha: {type: number, minimum: 0, maximum: 1, default: 0.0, description: cv2.stereoRectify alpha (0 keeps only valid pixels).}
+      correlation:
+        type: object
+        description: Subset image correlation on rectified pairs (SGBM only as an integer seed).
+        additionalProperties: false
+        properties:
+          subset_px: {type: integer, minimum: 5, default: 31, description: Subset size (odd), about 3 times the speckle size.}
+          step_px: {type: integer, minimum: 1, default: 3, description: Spacing of correlated points.}
+          min_zncc: {type: number, minimum: -1, maximum: 1, default: 0.8, description: Points with a lower zero-normalised correlation are rejected.}
+          depth_min_m: {type: number, exclusiveMinimum: 0, default: 0.35, description: Nearest road distance searched.}
+          depth_max_m: {type: number, exclusiveMinimum: 0, default: 0.7, description: Farthest road distance searched.}
+      registration:
+        type: object
+        description: Registration of successive pairs by tracked features and a rigid fit.
+        additionalProperties: false
+        properties:
+          max_features: {type: integer, minimum: 10, default: 4000, description: SIFT features per left image.}
+          ratio: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.75, description: Lowe ratio test.}
+          lookup_radius_px: {type: number, exclusiveMinimum: 0, default: 3.0, description: Dense points within this distance give a feature its 3-D position.}
+          ransac_threshold_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Inlier distance of the rigid RANSAC.}
+          ransac_iterations: {type: integer, minimum: 10, default: 500, description: RANSAC draws.}
+          min_inliers: {type: integer, minimum: 3, default: 20, description: A pair with fewer inliers fails registration.}
+      interpolation:
+        type: object
+        description: Capped inverse-distance weighting of the merged clouds onto the road grid.
+        additionalProperties: false
+        properties:
+          step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Grid step of the reconstructed road.}
+          radius_mm: {type: number, exclusiveMinimum: 0, default: 1.5, description: Nodes with no point this close stay holes.}
+          k: {type: integer, minimum: 1, default: 8, description: Nearest points per node.}
+          power: {type: number, exclusiveMinimum: 0, default: 2.0, description: Inverse-distance exponent.}
+      ramp_model:
+        type: object
+        description: Completion of ramps the rig could not measure (docs/stereo.md).
+        additionalProperties: false
+        properties:
+          min_measured_fraction: {type: number, minimum: 0, maximum: 1, default: 0.5, description: A ramp measured on less than this share is modelled entirely.}
+          edge_window_mm: {type: number, exclusiveMinimum: 0, default: 30, description: Measured road on each side that sets the plate's end levels.}
+          top_percentile: {type: number, minimum: 0, maximum: 100, default: 75, description: Percentile of the edge heights taken as the level (sett tops on a paving edge).}
   road:
     type: object
     description: Road products (subsampling, spectra, ISO 8608 class, IRI, OpenCRG export).
     additionalProperties: false
     properties:
+      source:
+        enum: [auto, stereo, profilometer]
+        default: auto
+        description: Which measurement feeds a section's road products; auto takes the stereo images where a section has them, else the profilometer.
       sections:
         type: [array, "null"]
         items: {type: string}

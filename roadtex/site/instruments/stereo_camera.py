@@ -42,8 +42,10 @@ DEFAULT_BASELINE_M = 0.12
 DEFAULT_MOUNT_HEIGHT_M = 0.5
 
 # Newton iterations inverting the lens distortion: quadratic convergence reaches
-# machine precision in 4-5 steps for distortion this mild; the extra steps are cheap.
-_UNDISTORT_ITERATIONS = 8
+# machine precision in 4-5 steps for distortion this mild; the cap only guards odd inputs.
+_UNDISTORT_ITERATIONS = 10
+# Newton stops once no normalised coordinate moves more than this (1e-13 is ~2e-10 px at f = 1600 px).
+_UNDISTORT_TOLERANCE = 1e-13
 
 # World-from-rig rotation of a rig looking straight down at the road (columns are
 # the rig axes in the section frame): x -> -y (road right), y -> -x (backwards), z -> -z (down).
@@ -80,8 +82,8 @@ def distort_normalized(x: np.ndarray, y: np.ndarray, dist) -> tuple[np.ndarray, 
     return xd, yd
 
 
-def undistort_normalized(xd: np.ndarray, yd: np.ndarray, dist,
-                         iterations: int = _UNDISTORT_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
+def undistort_normalized(xd: np.ndarray, yd: np.ndarray, dist, iterations: int = _UNDISTORT_ITERATIONS,
+                         tolerance: float = _UNDISTORT_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """Invert :func:`distort_normalized` by Newton's method.
 
     Own iteration rather than ``cv2.undistortPoints``, whose default stopping
@@ -102,8 +104,12 @@ def undistort_normalized(xd: np.ndarray, yd: np.ndarray, dist,
         j22 = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x
         j12 = 2.0 * x * y * d_radial + 2.0 * p1 * x + 2.0 * p2 * y
         det = j11 * j22 - j12 * j12
-        x = x - (j22 * fx - j12 * fy) / det
-        y = y - (j11 * fy - j12 * fx) / det
+        step_x = (j22 * fx - j12 * fy) / det
+        step_y = (j11 * fy - j12 * fx) / det
+        x -= step_x
+        y -= step_y
+        if max(np.abs(step_x).max(initial=0.0), np.abs(step_y).max(initial=0.0)) < tolerance:
+            break
     return x, y
 
 
@@ -348,7 +354,9 @@ class StereoRig:
     left, right : Camera
         True intrinsics; their poses are in the rig frame (rig-from-camera).
     baseline_m : float
-        Distance between the optical centres (along the rig x axis).
+        Distance between the optical centres, along the rig x axis (which is
+        the left camera's x axis before toe-in; after it the two differ by
+        the toe-in angle).
     toe_in_rad : float
         Rotation of each camera about the rig y axis towards the other.
     mount_height_m : float

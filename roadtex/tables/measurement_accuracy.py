@@ -1,0 +1,40 @@
+"""The stereo measurement accuracy table: one row per section, figures against their targets."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from roadtex.errors import InputError
+
+COLUMNS = ["rms_stereo_px", "focal_error_pct", "baseline_error_pct", "stone_rms_error_mm", "stone_p90_abs_error_mm",
+           "stone_coverage", "psd_max_deviation", "drift_end_mm", "travelled_m", "modelled_fraction",
+           "missing_fraction"]
+
+
+def read_validations(paths) -> list[dict]:
+    out = []
+    for p in paths:
+        try:
+            v = json.loads(Path(p).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InputError(p, "file", f"not a readable validation JSON ({exc})") from exc
+        missing = [k for k in ["section", *COLUMNS, "targets", "pass"] if k not in v]
+        if missing:
+            raise InputError(p, missing[0], "missing from the stereo validation")
+        out.append(v)
+    return out
+
+
+def measurement_accuracy(validations: list[dict]) -> pd.DataFrame:
+    """Rows per section with each figure, its target and whether it is met (``pass_*`` columns)."""
+    rows = []
+    for v in validations:
+        row = {"section": v["section"], **{k: v[k] for k in COLUMNS}}
+        for k, target in v["targets"].items():
+            row[f"target_{k}"] = target
+            row[f"pass_{k}"] = bool(v["pass"][k])
+        rows.append(row)
+    return pd.DataFrame(rows).sort_values("section").reset_index(drop=True)
