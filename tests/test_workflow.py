@@ -54,10 +54,20 @@ def test_artefacts(generated):
             assert m["dx_mm"] == pytest.approx(float(res))
             png = r / "figures" / f"road_{section}_{res}mm.png"
             assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
-        # the 1 mm road is the scan: its error against the truth is the scanner noise
-        v = json.loads((r / "validation" / f"road_{section}.json").read_text())
-        assert v["rms_error_mm"] == pytest.approx(0.05, rel=0.1)
-        assert abs(v["bias_mm"]) < 0.01
+    # the roads come from the stereo rig; the ramps it could not see are modelled
+    tb = json.loads((r / "stereo" / "trailer_block" / "report.json").read_text())
+    assert [x["segment"] for x in tb["ramps"]] == ["on_ramp", "off_ramp"]
+    assert all(x["modelled_entirely"] for x in tb["ramps"])
+    assert load_npz(r / "road" / "trailer_block" / "grid_1mm.npz").modelled_fraction > 0.2
+    assert load_npz(r / "road" / "qc_track" / "grid_1mm.npz").modelled_fraction == 0
+    acc = pd.read_csv(r / "tables" / "measurement_accuracy.csv").set_index("section")
+    # half-resolution test cameras: looser than the full study's targets, still sub-millimetre
+    assert acc.loc["qc_track", "rms_stereo_px"] < 0.3
+    assert acc.loc["qc_track", "baseline_error_pct"] < 0.5
+    assert acc.loc["qc_track", "stone_rms_error_mm"] < 0.5
+    assert acc.loc["qc_track", "stone_coverage"] > 0.8
+    assert acc.loc["qc_track", "drift_end_mm"] < 3
+    assert (r / "figures" / "measurement_accuracy.png").stat().st_size > 20_000
 
 
 def test_second_run_has_nothing_to_do(generated):
@@ -87,6 +97,20 @@ def test_processing_never_needs_truth(generated, tmp_path):
         np.testing.assert_array_equal(ga.z, gb.z)
     # nothing the user provided is modified
     assert before == {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
+
+
+def test_profilometer_path_is_validated_against_the_scanner_noise(tmp_path):
+    # Without the stereo rig the roads enter as profilometer scans (OpenCRG).
+    cfg = tmp_path / "prof.yaml"
+    cfg.write_text(yaml.safe_dump({"campaign": {"stereo_rig": {"sections": []}}, "road": {"source": "profilometer",
+                                                                                         "resolutions_mm": [5]}}))
+    snakemake(tmp_path, "-j2", "--configfile", str(REPO / "config" / "test.yaml"), str(cfg))
+    for section in ("qc_track", "trailer_block"):
+        v = json.loads((tmp_path / "results" / "validation" / f"road_{section}.json").read_text())
+        # the 1 mm road is the scan: its error against the truth is the scanner noise
+        assert v["rms_error_mm"] == pytest.approx(0.05, rel=0.1)
+        assert abs(v["bias_mm"]) < 0.01
+    assert not (tmp_path / "results" / "stereo").exists()
 
 
 def test_bad_user_campaign_fails_before_any_job(tmp_path):

@@ -30,6 +30,8 @@ from roadtex.surface.grid import RoadGrid
 from roadtex.surface.ramp_model import RampModel, complete_ramps
 
 log = logging.getLogger("roadtex.stereo")
+# Points needed to fit the road plane that levels the road frame.
+_MIN_PLANE_POINTS = 1000
 
 
 @dataclasses.dataclass
@@ -74,8 +76,10 @@ def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibra
     pts_rect, quality = tri.disparity_to_points(disp, rect["Q"])
     pts = tri.to_left_camera(pts_rect, rect["R1"])
     if pts.shape[0] == 0:
-        raise InputError(left, "correlation", f"pair {pair_id}: no point correlated; is the road textured and "
-                         "the disparity range right?")
+        # A pair that sees only an untextured surface (a ramp plate longer than the field)
+        # has nothing to correlate: an empty cloud, bridged by odometry in registration.
+        log.warning("pair %s: no point correlated (untextured view?)", pair_id)
+        return PairCloud(pair_id, np.zeros((0, 3)), np.zeros(0), np.zeros((0, 2)), float(np.mean(disp.valid)))
     pix, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), calib.K1, calib.D1)
     valid_fraction = float(np.mean(disp.valid))
     log.info("pair %s: %d points (%.1f %% of samples valid)", pair_id, pts.shape[0], 100 * valid_fraction)
@@ -126,6 +130,8 @@ def _match(desc_a, desc_b, ratio: float) -> np.ndarray:
 
 def _points_at_pixels(cloud: PairCloud, pixels: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray]:
     """3-D positions of image features from the dense cloud (IDW of cloud points within radius)."""
+    if cloud.points.shape[0] == 0:
+        return np.full((pixels.shape[0], 3), np.nan), np.zeros(pixels.shape[0], dtype=bool)
     tree = cKDTree(cloud.pixels)
     d, idx = tree.query(pixels, k=4, distance_upper_bound=radius_px)
     found = np.isfinite(d)
@@ -222,7 +228,11 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
     """
     poses = chain(relative)
     centres = np.array([apply(p, rig_centre[None, :])[0] for p in poses])
-    t_road = road_frame(clouds[0].points, centres, float(odometry_m[0]))
+    # The road plane comes from the first pair that saw texture, in the first pair's frame.
+    first = next((i for i, c in enumerate(clouds) if c.points.shape[0] >= _MIN_PLANE_POINTS), None)
+    if first is None:
+        raise InputError(section.get("name", "section"), "clouds", "no pair of the run has correlated points")
+    t_road = road_frame(apply(poses[first], clouds[first].points), centres, float(odometry_m[0]))
     world = [t_road @ p for p in poses]
     pts = np.vstack([apply(w, c.points) for w, c in zip(world, clouds)])
     qual = np.concatenate([c.quality for c in clouds])

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import pandas as pd
 
-from roadtex.errors import InputError
+from roadtex.tables.records import read_json_records
 
 COLUMNS = ["rms_stereo_px", "focal_error_pct", "baseline_error_pct", "stone_rms_error_mm", "stone_p90_abs_error_mm",
            "stone_coverage", "psd_max_deviation", "drift_end_mm", "travelled_m", "modelled_fraction",
@@ -15,17 +12,7 @@ COLUMNS = ["rms_stereo_px", "focal_error_pct", "baseline_error_pct", "stone_rms_
 
 
 def read_validations(paths) -> list[dict]:
-    out = []
-    for p in paths:
-        try:
-            v = json.loads(Path(p).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError(p, "file", f"not a readable validation JSON ({exc})") from exc
-        missing = [k for k in ["section", *COLUMNS, "targets", "pass"] if k not in v]
-        if missing:
-            raise InputError(p, missing[0], "missing from the stereo validation")
-        out.append(v)
-    return out
+    return read_json_records(paths, ["section", *COLUMNS, "targets", "pass"], "stereo validation")
 
 
 def measurement_accuracy(validations: list[dict]) -> pd.DataFrame:

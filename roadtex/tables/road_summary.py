@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import pandas as pd
 
-from roadtex.errors import InputError
+from roadtex.tables.records import read_json_records
 
 COLUMNS = {
     "section": "section",
@@ -27,17 +24,7 @@ COLUMNS = {
 
 def read_metrics(paths) -> list[dict]:
     """Load metrics JSON files written by the road_metrics rule."""
-    out = []
-    for p in paths:
-        try:
-            m = json.loads(Path(p).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError(p, "file", f"not a readable metrics JSON ({exc})") from exc
-        missing = [k for k in COLUMNS if k not in m]
-        if missing:
-            raise InputError(p, missing[0], "missing from the road metrics")
-        out.append(m)
-    return out
+    return read_json_records(paths, COLUMNS, "road metrics")
 
 
 def road_summary(metrics: list[dict]) -> pd.DataFrame:
