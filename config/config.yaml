@@ -58,7 +58,7 @@ campaign:
 
 stereo:
   calibration: {min_views: 8, max_rms_px: 0.5, rectify_alpha: 0.0}
-  correlation: {subset_px: 31, step_px: 3, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
+  correlation: {subset_px: 17, step_px: 2, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
   registration:
     max_features: 4000
     ratio: 0.75

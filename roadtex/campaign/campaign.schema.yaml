@@ -51,6 +51,12 @@ properties:
               x_start_m: {type: number}
               x_end_m: {type: number}
               surface: {type: string, minLength: 1}
+              rise_m:
+                type: number
+                description: >
+                  Known height change over the segment (a ramp's rise, negative
+                  going down), from a tape measure; lets the stereo stage bridge
+                  a ramp it cannot see.
   measurements:
     type: array
     minItems: 1

@@ -118,6 +118,7 @@ class Segment:
     x_start_m: float
     x_end_m: float
     surface: str
+    rise_m: float | None = None
 
 
 class Section:
@@ -160,7 +161,8 @@ class Section:
             "length_m": float(self.length_m),
             "width_m": float(self.width_m),
             "segments": [{"name": s.name, "x_start_m": float(s.x_start_m), "x_end_m": float(s.x_end_m),
-                          "surface": s.surface} for s in self.segments],
+                          "surface": s.surface, **({} if s.rise_m is None else {"rise_m": float(s.rise_m)})}
+                         for s in self.segments],
         }
 
 
@@ -244,9 +246,9 @@ class TrailerBlock(Section):
         self.surface, self.ramp_texture, self.floor_texture = surface, ramp_texture, floor_texture
         self.segments = [
             Segment("approach", 0.0, self.x_on, "floor"),
-            Segment("on_ramp", self.x_on, self.x_block, "ramp_plate"),
+            Segment("on_ramp", self.x_on, self.x_block, "ramp_plate", block_height_m),
             Segment("block", self.x_block, self.x_off, "granite_paving_replica"),
-            Segment("off_ramp", self.x_off, self.x_exit, "ramp_plate"),
+            Segment("off_ramp", self.x_off, self.x_exit, "ramp_plate", -block_height_m),
             Segment("exit", self.x_exit, self.length_m, "floor"),
         ]
 

@@ -58,6 +58,15 @@ def disparity_range(calib: StereoCalibration, rect: dict, depth_min_m: float, de
     return f * b / depth_max_m + offset, f * b / depth_min_m + offset
 
 
+def _near_invalid(img: np.ndarray, subset_px: int) -> np.ndarray:
+    """Pixels within half a subset of an invalid (NaN) pixel or of the image border."""
+    bad = ~np.isfinite(img)
+    bad[[0, -1], :] = True
+    bad[:, [0, -1]] = True
+    r = subset_px // 2 + 1
+    return cv2.dilate(bad.astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
+
+
 def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibration, rect: dict,
                      params: dict) -> PairCloud:
     """Dense points of one image pair in the left camera frame."""
@@ -68,11 +77,22 @@ def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibra
     lr, rr = rectify_pair(L, R, rect)
     # Rectification leaves pixels with no source image as NaN; a flat fill makes them
     # texture-less, so correlation rejects them instead of matching an artificial edge.
+    edge_l = _near_invalid(lr, params["subset_px"])
+    edge_r = _near_invalid(rr, params["subset_px"])
     lr = np.where(np.isfinite(lr), lr, np.nanmedian(lr)).astype(np.float32)
     rr = np.where(np.isfinite(rr), rr, np.nanmedian(rr)).astype(np.float32)
     d_min, d_max = disparity_range(calib, rect, params["depth_min_m"], params["depth_max_m"])
     disp = corr.correlate(lr, rr, subset_px=params["subset_px"], step_px=params["step_px"],
                           d_min=d_min, d_max=d_max, min_zncc=params["min_zncc"])
+    # A subset that reaches beyond either image's valid area (the image border after
+    # rectification) mixes in the flat fill and biases its point: drop those points.
+    xs, ys = disp.x_px, disp.y_px
+    xr = np.clip(np.rint(xs - np.nan_to_num(disp.disparity_px)), 0, rr.shape[1] - 1).astype(int)
+    yi = np.clip(np.rint(ys), 0, lr.shape[0] - 1).astype(int)
+    xi = np.clip(np.rint(xs), 0, lr.shape[1] - 1).astype(int)
+    bad = edge_l[yi, xi] | edge_r[yi, xr]
+    disp.valid = disp.valid & ~bad
+    disp.disparity_px = np.where(disp.valid, disp.disparity_px, np.nan)
     pts_rect, quality = tri.disparity_to_points(disp, rect["Q"])
     pts = tri.to_left_camera(pts_rect, rect["R1"])
     if pts.shape[0] == 0:
@@ -143,8 +163,32 @@ def _points_at_pixels(cloud: PairCloud, pixels: np.ndarray, radius_px: float) ->
     return pts, ok
 
 
+def known_profile(segments: list[dict], x: np.ndarray) -> np.ndarray:
+    """Road height change from the section start implied by the segments' known rises.
+
+    Linear within a segment that states ``rise_m``, flat elsewhere: the geometry a
+    user measures with a tape (ramp heights), not a measurement of the texture.
+    """
+    z = np.zeros_like(np.asarray(x, dtype=np.float64))
+    for seg in segments:
+        if seg.get("rise_m") is None:
+            continue
+        frac = np.clip((x - seg["x_start_m"]) / (seg["x_end_m"] - seg["x_start_m"]), 0.0, 1.0)
+        z = z + seg["rise_m"] * frac
+    return z
+
+
+def _up_in_camera(cloud: PairCloud) -> np.ndarray | None:
+    """Road normal (towards the camera) in a pair's camera frame, or None without points."""
+    if cloud.points.shape[0] < _MIN_PLANE_POINTS:
+        return None
+    c = cloud.points.mean(axis=0)
+    n = np.linalg.svd(cloud.points - c, full_matrices=False)[2][2]
+    return -n if np.dot(-c, n) < 0 else n
+
+
 def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dict, rng: np.random.Generator,
-                   odometry_m: np.ndarray) -> tuple[list[np.ndarray], list[dict]]:
+                   odometry_m: np.ndarray, segments: list[dict] | None = None) -> tuple[list[np.ndarray], list[dict]]:
     """Pair-to-pair rigid transforms (each maps pair i+1 into pair i).
 
     Successive pairs are registered by tracked features. Where their overlap
@@ -188,14 +232,23 @@ def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dic
                          "features; check the overlap of successive pairs and the texture of the road")
     direction = np.mean([t / np.linalg.norm(t) for t in good], axis=0)
     direction /= np.linalg.norm(direction)
+    ups = [u for u in (_up_in_camera(c) for c in clouds) if u is not None]
+    up = np.mean(ups, axis=0) / np.linalg.norm(np.mean(ups, axis=0)) if ups else None
+    if up is not None:
+        direction = direction - np.dot(direction, up) * up
+        direction /= np.linalg.norm(direction)
+    rise = known_profile(segments or [], np.asarray(odometry_m, dtype=np.float64))
     relative = []
     for i, fit in enumerate(fits):
         if fit is not None:
             relative.append(fit.transform)
             continue
         t = np.eye(4)
-        # Transforms map pair i+1 into pair i, so the camera centre of pair i+1 lies ahead.
+        # Transforms map pair i+1 into pair i, so the camera centre of pair i+1 lies ahead,
+        # and as much higher as the road rises there (the rig rides on the road).
         t[:3, 3] = direction * float(odometry_m[i + 1] - odometry_m[i])
+        if up is not None:
+            t[:3, 3] += up * float(rise[i + 1] - rise[i])
         relative.append(t)
         report[i].update(method="odometry", inliers=0, rms_mm=None)
         log.warning("%s -> %s: no textured overlap (%s); dead-reckoned from odometry", report[i]["pair"],
@@ -339,7 +392,8 @@ def section_road(campaign, section: str, clouds: list[PairCloud], calibration_js
     odo = read_odometry(m.path, len(pairs))
     calib = StereoCalibration.from_json(calibration_json)
     relative, reg_report = register_pairs([p.left for p in pairs], clouds, params["registration"],
-                                          np.random.default_rng(seed), odo)
+                                          np.random.default_rng(seed), odo,
+                                          campaign.sections[section].get("segments", []))
     grid, poses, report = build_road(clouds, relative, odo, campaign.sections[section], params["interpolation"],
                                      _ramp_model(params["ramp_model"]), rig_centre_in_left(calib))
     grid.meta.update({"section": section, "measurement_id": m.id, "instrument": "stereo_rig", "source": str(m.path)})

@@ -17,8 +17,9 @@ from roadtex.surface.grid import RoadGrid
 from roadtex.surface.holes import fill_holes
 from roadtex.surface.psd import profile_psd
 
-# The PSD comparison uses rows measured on more than this share of their nodes.
-_PSD_MIN_ROW_COVERAGE = 0.9
+# The PSD comparison uses rows measured on more than this share of their nodes (joints,
+# where subsets straddle the walls, are the usual holes; they are interpolated).
+_PSD_MIN_ROW_COVERAGE = 0.5
 _PSD_MIN_ROWS = 64
 
 
@@ -165,21 +166,31 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
     if length < _PSD_MIN_ROWS:
         raise ValueError(f"no measured stretch of at least {_PSD_MIN_ROWS} rows for the PSD comparison")
     sub = slice(start, start + length)
-    z_sub, _ = fill_holes(np.where(good[sub], measured.z[sub], np.nan))
     x_al, y_al = p[:, 0].reshape(measured.shape)[sub], p[:, 1].reshape(measured.shape)[sub]
+    # Truth on the measured nodes: the nearest true node (no interpolation, which would
+    # itself low-pass the short waves), with the measurement's holes, filled the same way,
+    # so the ratio shows the measurement's own fidelity where it measured.
+    ii = np.clip(np.rint((np.nan_to_num(x_al) - truth.x0) / truth.dx).astype(int), 0, truth.shape[0] - 1)
+    jj = np.clip(np.rint((np.nan_to_num(y_al) - truth.y0) / truth.dy).astype(int), 0, truth.shape[1] - 1)
+    holes = ~good[sub]
+    z_sub, _ = fill_holes(np.where(holes, np.nan, measured.z[sub]))
+    t_sub, _ = fill_holes(np.where(holes, np.nan, truth.z[ii, jj]))
+    n, g_meas, _ = profile_psd(z_sub, measured.dx, window="hann")
+    _, g_true, _ = profile_psd(t_sub, measured.dx, window="hann")
+    # What the road products see: the filled measurement against the complete truth.
     i0, i1 = np.searchsorted(truth.x, [np.nanmin(x_al), np.nanmax(x_al)])
     j0, j1 = np.searchsorted(truth.y, [np.nanmin(y_al), np.nanmax(y_al)])
-    n, g_meas, _ = profile_psd(z_sub, measured.dx, window="hann")
-    _, g_true, _ = profile_psd(truth.z[i0:i1, j0:j1], truth.dx, window="hann", min_valid_fraction=0.5)
-    n_true = np.fft.rfftfreq(i1 - i0, truth.dx)[1:g_true.size + 1]
-    g_true = np.interp(n, n_true, g_true)
+    _, g_full, _ = profile_psd(truth.z[i0:i1, j0:j1], truth.dx, window="hann", min_valid_fraction=0.5)
+    n_full = np.fft.rfftfreq(i1 - i0, truth.dx)[1:g_full.size + 1]
+    g_full = np.interp(n, n_full, g_full)
     band = (n >= 1 / band_m[1]) & (n <= 1 / band_m[0])
     edges = np.geomspace(1 / band_m[1], 1 / band_m[0], 8)
-    ratios = []
+    ratios, ratios_full = [], []
     for lo, hi in zip(edges[:-1], edges[1:]):
         sel = band & (n >= lo) & (n < hi)
         if sel.any():
             ratios.append(float(g_meas[sel].sum() / g_true[sel].sum()))
+            ratios_full.append(float(g_meas[sel].sum() / g_full[sel].sum()))
     rot = np.degrees(np.arccos(np.clip((np.trace(t[:3, :3]) - 1) / 2, -1, 1)))
     metrics = {
         "alignment_translation_mm": (t[:3, 3] * 1e3).tolist(),
@@ -191,6 +202,8 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
         "all_rms_error_mm": float(np.sqrt(np.nanmean(err[~measured.modelled] ** 2)) * 1e3),
         "psd_ratio_octaves": ratios,
         "psd_max_deviation": float(max(abs(r - 1) for r in ratios)) if ratios else None,
+        "psd_ratio_octaves_vs_complete_truth": ratios_full,
+        "psd_max_deviation_vs_complete_truth": float(max(abs(r - 1) for r in ratios_full)) if ratios_full else None,
         "psd_band_m": list(band_m),
         "psd_stretch_m": [float(measured.x[start]), float(measured.x[start + length - 1])],
     }

@@ -15,7 +15,7 @@ if STEREO_SECTIONS:
         benchmark:
             "results/benchmarks/stereo_calibrate.tsv"
         params:
-            stereo=config["stereo"],
+            calibration=config["stereo"]["calibration"],
         script:
             "../../scripts/stereo_calibrate.py"
 
@@ -32,7 +32,7 @@ if STEREO_SECTIONS:
             "results/benchmarks/stereo_clouds/{section}.tsv"
         threads: 2
         params:
-            stereo=config["stereo"],
+            stereo={k: config["stereo"][k] for k in ("calibration", "correlation")},
         script:
             "../../scripts/stereo_clouds.py"
 
@@ -51,7 +51,10 @@ if STEREO_SECTIONS:
         benchmark:
             "results/benchmarks/stereo_road/{section}.tsv"
         params:
-            stereo=config["stereo"],
+            stereo={
+                k: config["stereo"][k]
+                for k in ("registration", "interpolation", "ramp_model")
+            },
             seed=config["seed"],
         script:
             "../../scripts/stereo_road.py"

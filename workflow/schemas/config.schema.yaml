@@ -167,8 +167,8 @@ properties:
         description: Subset image correlation on rectified pairs (SGBM only as an integer seed).
         additionalProperties: false
         properties:
-          subset_px: {type: integer, minimum: 5, default: 31, description: Subset size (odd), about 3 times the speckle size.}
-          step_px: {type: integer, minimum: 1, default: 3, description: Spacing of correlated points.}
+          subset_px: {type: integer, minimum: 5, default: 17, description: "Subset size (odd), about 3 times the speckle size; 17 px (5 mm of road) keeps the PSD of 7-mm waves within 30 %, 31 px halves it."}
+          step_px: {type: integer, minimum: 1, default: 2, description: Spacing of correlated points (2 px is about 0.6 mm of road).}
           min_zncc: {type: number, minimum: -1, maximum: 1, default: 0.8, description: Points with a lower zero-normalised correlation are rejected.}
           depth_min_m: {type: number, exclusiveMinimum: 0, default: 0.35, description: Nearest road distance searched.}
           depth_max_m: {type: number, exclusiveMinimum: 0, default: 0.7, description: Farthest road distance searched.}
