@@ -70,6 +70,12 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
                                   nbins=psd_cfg["radial_bins"], spacing="log")
     lanes = iri_mod.iri_lanes(grid.z, grid.dx, max_gap_m=iri_cfg["max_gap_mm"] * 1e-3,
                               speed_kmh=iri_cfg["speed_kmh"])
+    iri_filled = False
+    if not np.isfinite(lanes).any():
+        # Every lane has a longer hole (a stereo grid's joints): the golden car runs on
+        # the interpolated grid, as it would bridge a joint with its 250 mm base anyway.
+        lanes = iri_mod.iri_lanes(z_filled, grid.dx, speed_kmh=iri_cfg["speed_kmh"])
+        iri_filled = True
     valid_iri = lanes[np.isfinite(lanes)]
     metrics = {
         "section": grid.meta.get("section"),
@@ -99,6 +105,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         "iri_min_m_per_km": float(valid_iri.min()) if valid_iri.size else None,
         "iri_max_m_per_km": float(valid_iri.max()) if valid_iri.size else None,
         "iri_lanes_used": int(valid_iri.size),
+        "iri_on_filled_grid": iri_filled,
         "iri_short_profile": bool(grid.length < iri_mod.GOLDEN_CAR.init_length_m),
         "h_rms_2d_mm": float(np.sqrt(info2["h_rms2_m2"]) * 1e3),
         "psd2d_filled_fraction": n_filled / grid.z.size,
