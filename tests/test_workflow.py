@@ -94,7 +94,8 @@ def test_processing_never_needs_truth(generated, tmp_path):
     for res in ("1", "10"):
         ga = load_npz(generated / "results" / "road" / "qc_track" / f"grid_{res}mm.npz")
         gb = load_npz(work / "results" / "road" / "qc_track" / f"grid_{res}mm.npz")
-        np.testing.assert_array_equal(ga.z, gb.z)
+        # the same to far below the measurement's noise (bit equality is the determinism test's job)
+        np.testing.assert_allclose(ga.z, gb.z, rtol=0, atol=1e-7)
     # nothing the user provided is modified
     assert before == {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
 

@@ -30,7 +30,9 @@ if STEREO_SECTIONS:
             "results/logs/stereo_clouds/{section}.log",
         benchmark:
             "results/benchmarks/stereo_clouds/{section}.tsv"
-        threads: 2
+        # One thread: OpenCV's parallel loops change float summation order between runs,
+        # and a second section's job uses the other core anyway.
+        threads: 1
         params:
             stereo={k: config["stereo"][k] for k in ("calibration", "correlation")},
         script:
