@@ -78,7 +78,7 @@ step 3 px; ``tests/test_stereo_correlate.py``)
       none across a 3.3 px disparity step (misfit 6).
     - Rendered paving pair of the virtual site (1296 x 964, f = 2377 px,
       b = 0.12 m, Z = 0.5 m): subsets wholly on stone 0.12 mm rms depth
-      error against the point truth of their centre pixel (predicted noise
+      error against the true disparity of their centre pixel (predicted noise
       0.02 mm; the rest is the subset's smoothing of the stone's relief),
       all accepted points 0.41 mm (subsets over joints); 1.9 s.
     - Time, one core, 1296 x 964 synthetic pair, 70 px disparity range:
