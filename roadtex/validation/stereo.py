@@ -24,7 +24,7 @@ _PSD_MIN_ROWS = 64
 
 
 def _longest_run(mask: np.ndarray) -> tuple[int, int]:
-    best, start, run_start = (0, 0), None, None
+    best, run_start = (0, 0), None
     for i, v in enumerate(np.append(mask, False)):
         if v and run_start is None:
             run_start = i
