@@ -109,3 +109,20 @@ def test_ramp_model_keeps_a_well_measured_ramp():
     out, report = complete_ramps(g, [{"name": "r", "x_start_m": 0.1, "x_end_m": 0.3, "surface": "ramp_plate"}])
     assert not report[0]["modelled_entirely"]
     assert out.modelled.sum() == 2 and np.isfinite(out.z).all()
+
+
+def test_dense_refinement_fixes_height_and_tilt_of_a_link():
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(-0.1, 0.1, (30000, 2))
+    z = 0.003 * np.sin(40 * xy[:, 0]) * np.cos(30 * xy[:, 1])
+    dst = np.column_stack([xy, z])
+    t_true = _transform([0.0, 0.0, 0.2], [0.01, 0.0, 0.0])
+    src = apply(np.linalg.inv(t_true), dst[rng.permutation(dst.shape[0])[:20000]])
+    # features got the in-plane part right but height and tilt wrong
+    t_bad = t_true @ _transform([0.002, -0.0015, 0.0], [0.0, 0.0, 0.0005])
+    from roadtex.stereo.registration import refine_out_of_plane
+    t_fix, info = refine_out_of_plane(src, dst, t_bad, max_distance_m=0.002)
+    err_before = np.abs(apply(t_bad, src) - apply(t_true, src))[:, 2].max()
+    err_after = np.abs(apply(t_fix, src) - apply(t_true, src))[:, 2].max()
+    assert err_before > 1e-4 and err_after < 0.1 * err_before
+    assert info["rms_after_mm"] < info["rms_before_mm"]

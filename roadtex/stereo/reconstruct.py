@@ -25,13 +25,15 @@ from roadtex.stereo import triangulate as tri
 from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
 from roadtex.stereo.images import load_gray, load_pair
 from roadtex.stereo.interpolate import grid_from_points
-from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, road_frame
+from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, refine_out_of_plane, road_frame
 from roadtex.surface.grid import RoadGrid
 from roadtex.surface.ramp_model import RampModel, complete_ramps
 
 log = logging.getLogger("roadtex.stereo")
 # Points needed to fit the road plane that levels the road frame.
 _MIN_PLANE_POINTS = 1000
+# Dense points farther apart than this many RANSAC thresholds are outside the overlap.
+_DENSE_DISTANCE_FACTOR = 3.0
 
 
 @dataclasses.dataclass
@@ -220,6 +222,13 @@ def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dic
                                    iterations=params["ransac_iterations"], min_inliers=params["min_inliers"])
             except ValueError as exc:
                 entry["failure"] = str(exc)
+        if fit is not None and params.get("refine_dense", True):
+            # Height and tilt from the dense overlap, in-plane motion from the features.
+            refined, info = refine_out_of_plane(clouds[i + 1].points, clouds[i].points, fit.transform,
+                                                params["ransac_threshold_mm"] * 1e-3 * _DENSE_DISTANCE_FACTOR,
+                                                rng=rng)
+            fit = RigidFit(refined, fit.inliers, fit.rms_m, fit.n_matches)
+            entry["dense_refinement"] = info
         if fit is not None:
             entry.update(method="features", inliers=fit.n_inliers, rms_mm=fit.rms_m * 1e3)
             log.info("registered %s -> %s: %d inliers of %d, rms %.3f mm", entry["pair"], entry["to"],

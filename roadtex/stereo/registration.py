@@ -152,3 +152,88 @@ def road_frame(points_cam0: np.ndarray, centres_cam0: np.ndarray, x0_m: float) -
     t[:3, :3] = r
     t[:3, 3] = -r @ foot + np.array([x0_m, 0.0, 0.0])
     return t
+
+
+def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_distance_m: float,
+                        iterations: int = 5, max_points: int = 20000,
+                        rng: np.random.Generator | None = None) -> tuple[np.ndarray, dict]:
+    """Refine a rigid link's height and tilt by point-to-plane fitting of the dense overlap.
+
+    Image features fix the in-plane motion well; the out-of-plane part (height,
+    roll, pitch) is better constrained by the thousands of dense points the two
+    clouds share. The road-normal axis is taken from ``dst``'s best-fit plane;
+    only the translation along it and the rotations about the two in-plane axes
+    are updated.
+
+    Parameters
+    ----------
+    src, dst : ndarray, shape (N, 3), (M, 3)
+        Dense clouds; ``t`` maps ``src`` into ``dst``'s frame.
+    max_distance_m : float
+        Pairs of points farther apart than this are not used (outside the overlap).
+
+    Returns
+    -------
+    transform : ndarray
+        The refined transform (``t`` unchanged if refinement does not lower the residual).
+    info : dict
+        Points used and the rms point-to-plane residual before and after, in mm.
+    """
+    from scipy.spatial import cKDTree
+
+    rng = rng or np.random.default_rng(0)
+    if src.shape[0] > max_points:
+        src = src[rng.choice(src.shape[0], max_points, replace=False)]
+    tree = cKDTree(dst)
+    c = dst.mean(axis=0)
+    _, _, vt = np.linalg.svd(dst[rng.choice(dst.shape[0], min(dst.shape[0], 20000), replace=False)] - c,
+                             full_matrices=False)
+    e1, e2, n_axis = vt[0], vt[1], vt[2]
+    # Local normals of dst at its points, from their 12 nearest neighbours.
+    _, nb = tree.query(dst, k=12)
+
+    def normals(idx):
+        pts = dst[nb[idx]]
+        pts = pts - pts.mean(axis=1, keepdims=True)
+        cov = np.einsum("nki,nkj->nij", pts, pts)
+        _, vec = np.linalg.eigh(cov)
+        nrm = vec[:, :, 0]
+        return nrm * np.sign(nrm @ n_axis)[:, None]
+
+    def residual(tt):
+        p = apply(tt, src)
+        d, idx = tree.query(p, distance_upper_bound=max_distance_m)
+        ok = np.isfinite(d)
+        nrm = normals(idx[ok])
+        r = np.einsum("ij,ij->i", p[ok] - dst[idx[ok]], nrm)
+        return p[ok], r, nrm
+
+    p, r, _ = residual(t)
+    if r.size < 100:
+        return t, {"points": int(r.size), "rms_before_mm": None, "rms_after_mm": None}
+    before = float(np.sqrt(np.mean(r**2)))
+    cur = t.copy()
+    for _ in range(iterations):
+        p, r, nrm = residual(cur)
+        # Unknowns: rotation about e1 and e2 (through the overlap's centre) and shift along n_axis.
+        q = p - c
+        j = np.column_stack([np.einsum("ij,ij->i", np.cross(e1, q), nrm),
+                             np.einsum("ij,ij->i", np.cross(e2, q), nrm),
+                             nrm @ n_axis])
+        step, *_ = np.linalg.lstsq(j, -r, rcond=None)
+        a1, a2, dz = step
+        rot = _axis_rotation(e1, a1) @ _axis_rotation(e2, a2)
+        upd = np.eye(4)
+        upd[:3, :3] = rot
+        upd[:3, 3] = c - rot @ c + dz * n_axis
+        cur = orthonormalise(upd @ cur)
+    _, r_after, _ = residual(cur)
+    after = float(np.sqrt(np.mean(r_after**2))) if r_after.size else np.inf
+    info = {"points": int(r.size), "rms_before_mm": before * 1e3, "rms_after_mm": after * 1e3}
+    return (cur, info) if after < before else (t, info)
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` about a unit ``axis`` (Rodrigues)."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
