@@ -16,7 +16,8 @@ if GENERATED:
         params:
             campaign=SITE_CONFIG,
             part="core",
-            out_dir=CAMPAIGN_DIR,
+            # the campaign folder, derived from the output (campaign.yaml sits at its top)
+            out_dir=lambda w, output: str(Path(output[0]).parent),
         script:
             "../../scripts/generate_campaign.py"
 
@@ -33,7 +34,8 @@ if GENERATED:
         params:
             campaign=SITE_CONFIG,
             part="stereo_calibration",
-            out_dir=CAMPAIGN_DIR,
+            # stereo/calibration/pairs.csv lies two folders below the campaign folder
+            out_dir=lambda w, output: str(Path(output[0]).parents[2]),
         script:
             "../../scripts/generate_campaign.py"
 
@@ -48,6 +50,6 @@ if GENERATED:
         params:
             campaign=SITE_CONFIG,
             part=lambda w: f"stereo_{w.section}",
-            out_dir=CAMPAIGN_DIR,
+            out_dir=lambda w, output: str(Path(output.pairs).parents[2]),
         script:
             "../../scripts/generate_campaign.py"
