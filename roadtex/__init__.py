@@ -6,7 +6,7 @@ The package layout mirrors the pipeline stages:
 - :mod:`roadtex.surface` -- road grids, OpenCRG/NPZ I/O, subsampling, PSD, ISO 8608, IRI;
 - :mod:`roadtex.tables` -- summary tables;
 - :mod:`roadtex.report` -- figures;
-- :mod:`roadtex.validation` -- comparisons against a generated campaign's ``truth/`` (validation only);
+- :mod:`roadtex.validation` -- checks of processed results against what a generated campaign was built from (validation only);
 - :mod:`roadtex.site` -- the virtual test site that *generates* campaigns. Processing never imports it.
 """
 

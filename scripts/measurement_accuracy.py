@@ -8,5 +8,5 @@ from roadtex.tables.measurement_accuracy import measurement_accuracy, read_valid
 with log_to(snakemake.log[0]):
     validations = read_validations(snakemake.input)
     write_table(measurement_accuracy(validations), snakemake.output.csv, snakemake.output.md,
-                title="Stereo measurement accuracy against the virtual site's truth")
+                title="Stereo measurement accuracy against the virtual site's known surfaces")
     plot_measurement_accuracy(validations, snakemake.output.png)

@@ -35,7 +35,7 @@ Quirks of SurfaceTopography 1.25 met while verifying this:
   (the string) to switch it off.
 * Windows are power-normalised (``w * sqrt(N / sum w^2)``), like ours.
 * Explicit bin edges through ``collocation`` fail: an ndarray raises
-  "truth value of an array is ambiguous", a list a ``TypeError``.
+  numpy's ambiguous-array error, a list a ``TypeError``.
   ``collocation="linear"`` uses edges ``linspace(min(dqx, dqy), q_max,
   nb_points + 1)`` with right-closed bins, so the ring at exactly the
   fundamental is discarded.
