@@ -83,12 +83,13 @@ def _write_core(cfg: dict, out: Path) -> None:
     rng_scan = dict(zip(prof_cfg["sections"], np.random.SeedSequence([seed, 1]).spawn(len(prof_cfg["sections"]))))
     (out / "profilometer").mkdir(parents=True, exist_ok=True)
     (out / TRUTH_DIR / "surfaces").mkdir(parents=True, exist_ok=True)
-    measurements, derived = [], {}
+    measurements, derived, true_grids = [], {}, {}
     for name in prof_cfg["sections"]:
         if name not in site:
             raise ValueError(f"campaign.profilometer.sections names unknown section {name!r}; known: {sorted(site)}")
         sec = site[name]
         x, y, z, z_true, labels = scan(sec, spec, np.random.default_rng(rng_scan[name]))
+        true_grids[name] = (x, y, z_true, labels)
         grid = RoadGrid(z, spec.dx_m, spec.dx_m, x[0], y[0], None, {"section": name})
         write_crg(grid, out / "profilometer" / f"{name}.crg", fill_holes=False, comments=[
             f"roadtex virtual test site, section {name}",
@@ -102,7 +103,8 @@ def _write_core(cfg: dict, out: Path) -> None:
         })
         derived[name] = {"dropout_fraction": float(np.isnan(z).mean())}
     for name in truth_sections(cfg):
-        x, y, z_true, labels = site[name].grid(spec.dx_m)
+        # A scanned section's true grid came with its scan; evaluate only the others.
+        x, y, z_true, labels = true_grids[name] if name in true_grids else site[name].grid(spec.dx_m)
         save_npz(RoadGrid(z_true, spec.dx_m, spec.dx_m, x[0], y[0], None, {"section": name, "truth": True}),
                  out / TRUTH_DIR / "surfaces" / f"{name}.npz")
         np.save(out / TRUTH_DIR / "surfaces" / f"{name}_labels.npy", labels.astype(np.int8))

@@ -339,7 +339,6 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
         "odometry_residual_max_mm": float(np.abs(resid).max() * 1e3),
         "lateral_excursion_mm": float(np.ptp(centres_road[:, 1]) * 1e3),
         "registered_length_m": float(along[-1] - along[0]),
-        "links_dead_reckoned": int(sum(1 for t in relative if np.allclose(t[:3, :3], np.eye(3)))),
         "odometry_length_m": float(odometry_m[-1] - odometry_m[0]),
     }
     return grid, pd.DataFrame(rows), report
@@ -406,4 +405,5 @@ def section_road(campaign, section: str, clouds: list[PairCloud], calibration_js
     grid, poses, report = build_road(clouds, relative, odo, campaign.sections[section], params["interpolation"],
                                      _ramp_model(params["ramp_model"]), rig_centre_in_left(calib))
     grid.meta.update({"section": section, "measurement_id": m.id, "instrument": "stereo_rig", "source": str(m.path)})
+    report["links_dead_reckoned"] = sum(1 for link in reg_report if link["method"] == "odometry")
     return grid, poses, report, reg_report
