@@ -54,11 +54,13 @@ campaign:
     overlap: 0.5
     sensor_scale: 1.0
     calibration: {views: 14, spacing_mm: 20, circle_diameter_mm: 10}
+    flatness: {views: 3, plate_along_mm: 400, plate_across_mm: 630, flatness_um: 3.0, offset_mm: 20, height_sd_mm: 5, tilt_sd_deg: 0.5}
     odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
 
 stereo:
   calibration: {min_views: 8, max_rms_px: 0.5, rectify_alpha: 0.0}
-  correlation: {subset_px: 17, step_px: 2, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
+  flatness: {use: true, degree: 4, reject_sigma: 4.0}
+  correlation: {subset_px: 11, step_px: 2, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
   registration:
     max_features: 4000
     ratio: 0.75
@@ -66,6 +68,7 @@ stereo:
     ransac_threshold_mm: 1.0
     ransac_iterations: 500
     min_inliers: 20
+    refine_max_slope_deg: 5.0
   interpolation: {step_mm: 1.0, radius_mm: 1.5, k: 8, power: 2.0}
   ramp_model: {min_measured_fraction: 0.5, edge_window_mm: 30, top_percentile: 75}
 

@@ -13,6 +13,6 @@ with log_to(snakemake.log[0]) as log:
     # Only the files this rule declares need exist; the whole campaign was checked at start.
     campaign = load_campaign(Path(snakemake.input.manifest).parent, check_files=False)
     clouds = section_clouds(campaign, snakemake.wildcards.section, snakemake.input.calibration,
-                            snakemake.params.stereo)
+                            snakemake.params.stereo, snakemake.input.get("bias"))
     log.info("%d pairs correlated", len(clouds))
     save_clouds(clouds, snakemake.output[0])

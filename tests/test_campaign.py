@@ -108,3 +108,38 @@ def test_shipped_real_campaign_manifest_is_valid():
 
     c = load_campaign(REPO / "config" / "campaigns" / "real_belgian_block", check_files=REAL_CRG.is_file())
     assert c.road_sections() == ["belgian_block"]
+
+
+def _with_flatness(root, metadata):
+    m = copy.deepcopy(VALID)
+    (root / "flat").mkdir(parents=True, exist_ok=True)
+    (root / "flat" / "pairs.csv").write_text("pair_id,left,right\n")
+    (root / "cal.csv").write_text("pair_id,left,right\n")
+    m["measurements"] += [
+        {"id": "cal", "instrument": "stereo_rig", "role": "calibration", "file": "cal.csv", "format": "image_pairs_csv",
+         "units": {"length": "m"}, "metadata": {"pattern": {"type": "chessboard", "rows": 6, "cols": 9, "square_mm": 25}}},
+        {"id": "flat", "instrument": "stereo_rig", "role": "flatness", "file": "flat/pairs.csv",
+         "format": "image_pairs_csv", "units": {"length": "m"}, "metadata": metadata},
+    ]
+    return make_campaign(root, m)
+
+
+def test_flatness_measurement_is_found_and_checked(tmp_path):
+    c = load_campaign(_with_flatness(tmp_path / "ok", {"calibration": "cal", "flatness_um": 3.0}))
+    assert c.stereo_flatness().id == "flat"
+    assert load_campaign(make_campaign(tmp_path / "none")).stereo_flatness() is None
+    with pytest.raises(InputError) as err:
+        load_campaign(_with_flatness(tmp_path / "neg", {"flatness_um": -1}))
+    assert err.value.field == "measurements[2].metadata.flatness_um"
+    with pytest.raises(InputError) as err:
+        load_campaign(_with_flatness(tmp_path / "badcal", {"calibration": "scan", "flatness_um": 3}))
+    assert err.value.field == "measurements[2].metadata.calibration"
+
+
+def test_flatness_fit_needs_the_certified_flatness(tmp_path):
+    from roadtex.stereo.flatness import campaign_bias
+
+    c = load_campaign(_with_flatness(tmp_path / "c", {"calibration": "cal"}))
+    with pytest.raises(InputError) as err:
+        campaign_bias(c, tmp_path / "calibration.json", {})
+    assert err.value.field == "measurements[flat].metadata.flatness_um"

@@ -126,3 +126,36 @@ def test_dense_refinement_fixes_height_and_tilt_of_a_link():
     err_after = np.abs(apply(t_fix, src) - apply(t_true, src))[:, 2].max()
     assert err_before > 1e-4 and err_after < 0.1 * err_before
     assert info["rms_after_mm"] < info["rms_before_mm"]
+
+
+def test_dense_refinement_on_level_points_ignores_view_dependent_flank_errors():
+    """Two views disagree on steep relief only: the level-point refinement is not pitched by it.
+
+    A surface of level tops and 45 degree flanks; the source cloud reads every
+    flank point 0.3 mm high on the far half and 0.3 mm low on the near half
+    (a view-dependent bias that reverses with position, as a forward- and a
+    backward-looking view give). Fitted on all points that bias pitches the
+    link; on points within 5 degrees of level it does not.
+    """
+    from roadtex.stereo.registration import refine_out_of_plane
+
+    rng = np.random.default_rng(8)
+    xy = rng.uniform(-0.1, 0.1, (60000, 2))
+    # Sawtooth of 20 mm period: level tops, 45-degree flanks, 3 mm deep.
+    ph = np.mod(xy[:, 0], 0.02)
+    z = np.clip(np.minimum(ph, 0.02 - ph) - 0.004, 0.0, 0.003)
+    dst = np.column_stack([xy, z])
+    src_true = dst[rng.permutation(dst.shape[0])[:30000]]
+    steep = (src_true[:, 2] > 1e-5) & (src_true[:, 2] < 0.003 - 1e-5)
+    src_true = src_true.copy()
+    src_true[steep, 2] += 3e-4 * np.sign(src_true[steep, 0])
+    t_true = np.eye(4)
+    t_start = _transform([0.0, 0.0, 0.0], [0.0, 0.0, 0.0003])
+
+    def pitch_after(slope):
+        t, _ = refine_out_of_plane(src_true, dst, t_start, max_distance_m=0.002, max_slope_deg=slope,
+                                   rng=np.random.default_rng(0))
+        return abs(t[2, 0] - t_true[2, 0])
+
+    assert pitch_after(None) > 5 * pitch_after(5.0)
+    assert pitch_after(5.0) < 2e-5

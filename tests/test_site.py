@@ -135,3 +135,20 @@ def test_grid_layout_evaluation_equals_point_evaluation(site):
     top_p, idx_p = layout.evaluate(xx, yy)
     np.testing.assert_array_equal(idx_g, idx_p)
     np.testing.assert_allclose(top_g, top_p, equal_nan=True, atol=1e-15)
+
+
+def test_flatness_plate_bows_within_its_tolerance():
+    from roadtex.site.instruments.stereo_acquisition import flatness_plate
+    from roadtex.site.sections import PLATE
+
+    st = SITE["stereo_rig"]
+    plate = flatness_plate(st, CFG["seed"])
+    assert abs(plate.bow_m) <= st["flatness"]["flatness_um"] * 1e-6
+    x = np.linspace(0, plate.length_m, 41)
+    y = np.linspace(-0.5 * plate.width_m, 0.5 * plate.width_m, 63)
+    z, lab = plate.evaluate(*np.meshgrid(x, y, indexing="ij"), 1e-3)
+    assert (lab == PLATE).all()
+    # Peak to valley over the plate is the bow: centre to corners.
+    assert np.ptp(z) == pytest.approx(abs(plate.bow_m), rel=1e-9)
+    assert z[20, 31] == pytest.approx(plate.bow_m) and z[0, 0] == pytest.approx(0.0, abs=1e-15)
+    assert flatness_plate(st, CFG["seed"]).bow_m == plate.bow_m

@@ -71,12 +71,12 @@ properties:
             profilometer: a road height map at regular steps (a road scanner,
             or any road a user already has as OpenCRG or roadtex NPZ).
             stereo_rig: grey-scale image pairs of a stereo rig, either of a
-            calibration pattern (role calibration) or of a section of road
-            (role road).
+            calibration pattern (role calibration), of a flat reference plate
+            (role flatness) or of a section of road (role road).
           enum: [profilometer, stereo_rig]
         role:
           description: What a stereo_rig measurement shows.
-          enum: [calibration, road]
+          enum: [calibration, flatness, road]
         section: {type: string}
         file:
           type: string
@@ -111,7 +111,8 @@ properties:
                 cols: {type: integer, minimum: 2}
                 spacing_mm: {type: number, exclusiveMinimum: 0, description: Asymmetric circles, OpenCV layout ((2j + i mod 2) s, i s).}
                 square_mm: {type: number, exclusiveMinimum: 0, description: Chessboard square size.}
-            calibration: {type: string, description: Id of the calibration measurement a role-road stereo measurement uses.}
+            calibration: {type: string, description: Id of the calibration measurement a role-road or role-flatness stereo measurement uses.}
+            flatness_um: {type: number, minimum: 0, description: "Certified flatness (peak to valley) of a role-flatness measurement's reference plate."}
             mount_height_m: {type: number, exclusiveMinimum: 0, description: Nominal height of the rig above the road.}
       allOf:
         - if: {properties: {instrument: {const: profilometer}}}

@@ -70,6 +70,14 @@ class Campaign:
                 seen.append(m.section)
         return seen
 
+    def stereo_flatness(self) -> Measurement | None:
+        """The stereo rig's flatness reference (image pairs of a flat plate), or None."""
+        found = [m for m in self.measurements if m.instrument == "stereo_rig" and m.role == "flatness"]
+        if len(found) > 1:
+            raise InputError(self.manifest_path, "measurements",
+                             f"expected at most one stereo_rig flatness measurement, found {len(found)}")
+        return found[0] if found else None
+
     def stereo_road(self, section: str) -> Measurement | None:
         """The stereo image pairs of a section, or None."""
         found = [m for m in self.measurements
@@ -156,7 +164,7 @@ def load_campaign(root: str | Path, check_files: bool = True) -> Campaign:
         ))
     ids = {m.id: m for m in measurements}
     for i, m in enumerate(measurements):
-        cal = m.metadata.get("calibration") if m.instrument == "stereo_rig" and m.role == "road" else None
+        cal = m.metadata.get("calibration") if m.instrument == "stereo_rig" and m.role in ("road", "flatness") else None
         if cal is not None and (cal not in ids or ids[cal].role != "calibration"):
             raise InputError(path, f"measurements[{i}].metadata.calibration",
                              f"{cal!r} is not the id of a stereo_rig calibration measurement")

@@ -17,7 +17,8 @@ Materials (labels of :mod:`roadtex.site.sections`):
 * ramp plate: painted steel, almost uniform (well under 1 % variation, long
   waves only), so image correlation has nothing to lock onto there, as in
   the thesis;
-* floor: concrete with mild speckle; concrete block: fine speckle.
+* floor: concrete with mild speckle; concrete block: fine speckle;
+* reference plate: sprayed black-on-white DIC speckle.
 
 Lattices are axis-aligned, which lets :meth:`SurfaceAlbedo.reflectance_grid`
 evaluate a regular grid separably (a gather of hashed lattice rows and
@@ -30,7 +31,7 @@ import dataclasses
 
 import numpy as np
 
-from roadtex.site.sections import CONCRETE, FLOOR, JOINT, RAMP, STONE
+from roadtex.site.sections import CONCRETE, FLOOR, JOINT, PLATE, RAMP, STONE
 
 # splitmix64 finaliser constants (Steele, Lea & Flood 2014): a fast full-avalanche 64-bit mix.
 _MIX_GAMMA = np.uint64(0x9E3779B97F4A7C15)
@@ -44,7 +45,7 @@ _U53 = 2.0**-53
 # interpolation keeps on average E[(1-s)^2 + s^2] = 26/35 of it per axis.
 _OCTAVE_STD = float(np.sqrt((1.0 / 3.0) * (26.0 / 35.0) ** 2))
 # Salt values separating the hash streams of the materials and of per-sett properties.
-_SALT = {STONE: 11, JOINT: 23, RAMP: 37, FLOOR: 41, CONCRETE: 53}
+_SALT = {STONE: 11, JOINT: 23, RAMP: 37, FLOOR: 41, CONCRETE: 53, PLATE: 59}
 _SALT_SETT_BASE = 101
 _SALT_SETT_CONTRAST = 103
 _OFFSET_SALT = 0x5EED
@@ -197,13 +198,20 @@ def _concrete():
     return SpeckleSpec(base=0.50, contrast=0.06, grain_min_m=0.3e-3, grain_max_m=1.5e-3, octaves=3, sharpness=1.2)
 
 
+def _plate():
+    # Sprayed black-on-white DIC speckle: dots of 1-3 mm (3-10 px at the rig's scale),
+    # high contrast and crisp edges, as the practice for image correlation asks.
+    # Base and contrast keep the white paint below saturation at the road exposure.
+    return SpeckleSpec(base=0.40, contrast=0.25, grain_min_m=0.8e-3, grain_max_m=3.0e-3, octaves=3, sharpness=3.0)
+
+
 @dataclasses.dataclass(frozen=True)
 class AlbedoParams:
     """Reflectance model of the site's materials.
 
     Attributes
     ----------
-    stone, joint, ramp, floor, concrete : SpeckleSpec
+    stone, joint, ramp, floor, concrete, plate : SpeckleSpec
         One per surface label.
     sett_base_range : (float, float)
         Per-sett base grey of granite, uniform in this range (hashed from the sett index).
@@ -216,12 +224,13 @@ class AlbedoParams:
     ramp: SpeckleSpec = dataclasses.field(default_factory=_ramp)
     floor: SpeckleSpec = dataclasses.field(default_factory=_floor)
     concrete: SpeckleSpec = dataclasses.field(default_factory=_concrete)
+    plate: SpeckleSpec = dataclasses.field(default_factory=_plate)
     sett_base_range: tuple[float, float] = (0.30, 0.60)
     sett_contrast_range: tuple[float, float] = (0.8, 1.2)
 
     def spec(self, label: int) -> SpeckleSpec:
         return {STONE: self.stone, JOINT: self.joint, RAMP: self.ramp, FLOOR: self.floor,
-                CONCRETE: self.concrete}[int(label)]
+                CONCRETE: self.concrete, PLATE: self.plate}[int(label)]
 
 
 class SurfaceAlbedo:

@@ -69,7 +69,10 @@ def campaign_files(cfg: dict, part: str | None = None) -> list[str]:
             files += [f"{TRUTH_DIR}/surfaces/{s}.npz", f"{TRUTH_DIR}/surfaces/{s}_labels.npy"]
         return files
     if part == "stereo_calibration":
-        return [f"{stereo.CALIBRATION_DIR}/pairs.csv", f"{TRUTH_DIR}/stereo/rig.json"]
+        files = [f"{stereo.CALIBRATION_DIR}/pairs.csv", f"{TRUTH_DIR}/stereo/rig.json"]
+        if cfg["stereo_rig"]["flatness"]["views"] > 0:
+            files += [f"{stereo.FLATNESS_DIR}/pairs.csv", f"{TRUTH_DIR}/stereo/flatness_plate.json"]
+        return files
     section = part.removeprefix("stereo_")
     return [f"{stereo.stereo_dir(section)}/pairs.csv", f"{TRUTH_DIR}/stereo/{section}_poses.csv"]
 
@@ -116,6 +119,12 @@ def _write_core(cfg: dict, out: Path) -> None:
             "metadata": {"pattern": stereo.pattern_metadata(st), "camera": "Point Grey Chameleon CMLN-13S2M (virtual)",
                          "lens_mm": 6.0},
         })
+        if st["flatness"]["views"] > 0:
+            measurements.append({
+                "id": "stereo_flatness", "instrument": "stereo_rig", "role": "flatness",
+                "file": f"{stereo.FLATNESS_DIR}/pairs.csv", "format": "image_pairs_csv", "units": {"length": "m"},
+                "metadata": stereo.flatness_metadata(st),
+            })
     for name in st["sections"]:
         measurements.append({
             "id": f"stereo_{name}", "instrument": "stereo_rig", "role": "road", "section": name,
@@ -150,6 +159,7 @@ def _write_part(cfg: dict, out: Path, part: str) -> None:
         _write_core(cfg, out)
     elif part == "stereo_calibration":
         stereo.write_calibration(cfg["stereo_rig"], seed, out)
+        stereo.write_flatness(cfg["stereo_rig"], seed, out)
     elif part.startswith("stereo_") and part.removeprefix("stereo_") in cfg["stereo_rig"]["sections"]:
         name = part.removeprefix("stereo_")
         site = build_site(cfg, seed)

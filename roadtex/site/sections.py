@@ -20,8 +20,9 @@ from roadtex.site.texture import SelfAffineTexture, TextureSpec
 from roadtex.surface import iso8608
 
 # Surface labels of the truth label map.
-JOINT, STONE, RAMP, FLOOR, CONCRETE = 0, 1, 2, 3, 4
-LABELS = {JOINT: "joint", STONE: "stone", RAMP: "ramp_plate", FLOOR: "floor", CONCRETE: "concrete"}
+JOINT, STONE, RAMP, FLOOR, CONCRETE, PLATE = 0, 1, 2, 3, 4, 5
+LABELS = {JOINT: "joint", STONE: "stone", RAMP: "ramp_plate", FLOOR: "floor", CONCRETE: "concrete",
+          PLATE: "reference_plate"}
 
 
 def texture_spec(cfg: dict) -> TextureSpec:
@@ -297,6 +298,32 @@ class ConcreteBlock(Section):
         lam = None if step_m is None else 2 * step_m
         everywhere = np.ones(x.shape, dtype=bool)
         return self.gx * x + self.gy * y + sampler(self.texture, x, y, lam, everywhere).reshape(x.shape), lab
+
+
+class ReferencePlate(Section):
+    """A speckle-painted granite surface plate: the stereo rig's flatness reference.
+
+    Its face is a plane but for the bow a certified plate may keep within its
+    flatness tolerance: a paraboloid with ``bow_m`` between the centre and the
+    corners (positive: convex). Not a section of the road: the rig images it
+    once, in the calibration session, to measure its own systematic depth error.
+    """
+
+    kind = "reference_plate"
+    surface_name = "reference_plate"
+
+    def __init__(self, length_m: float, width_m: float, bow_m: float):
+        self.name, self.length_m, self.width_m, self.bow_m = "reference_plate", length_m, width_m, bow_m
+        self.segments = [Segment("plate", 0.0, length_m, "reference_plate")]
+
+    def evaluate(self, x, y, step_m, heights=True, sampler=None):
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        lab = np.full(x.shape, PLATE)
+        if not heights:
+            return None, lab
+        u = (x - 0.5 * self.length_m) / (0.5 * self.length_m)
+        v = y / (0.5 * self.width_m)
+        return self.bow_m * (1.0 - 0.5 * (u * u + v * v)), lab
 
 
 def build_site(cfg: dict, seed: int) -> dict[str, Section]:

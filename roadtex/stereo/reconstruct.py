@@ -69,9 +69,11 @@ def _near_invalid(img: np.ndarray, subset_px: int) -> np.ndarray:
     return cv2.dilate(bad.astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
 
 
-def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibration, rect: dict,
-                     params: dict) -> PairCloud:
-    """Dense points of one image pair in the left camera frame."""
+def correlate_pair(left: Path, right: Path, calib: StereoCalibration, rect: dict, params: dict) -> corr.Disparity:
+    """Sub-pixel disparities of one image pair on its rectified images.
+
+    Points whose subset reaches the border of either rectified image are rejected.
+    """
     L, R = load_pair(left, right)
     if (L.shape[1], L.shape[0]) != tuple(calib.image_size):
         raise InputError(left, "image size", f"{L.shape[1]} x {L.shape[0]} px, but the calibration is for "
@@ -95,6 +97,19 @@ def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibra
     bad = edge_l[yi, xi] | edge_r[yi, xr]
     disp.valid = disp.valid & ~bad
     disp.disparity_px = np.where(disp.valid, disp.disparity_px, np.nan)
+    return disp
+
+
+def reconstruct_pair(pair_id: str, left: Path, right: Path, calib: StereoCalibration, rect: dict,
+                     params: dict, bias=None) -> PairCloud:
+    """Dense points of one image pair in the left camera frame.
+
+    ``bias`` (a :class:`roadtex.stereo.flatness.DisparityBias`) is subtracted
+    from the disparities before triangulation when given.
+    """
+    disp = correlate_pair(left, right, calib, rect, params)
+    if bias is not None:
+        disp = bias.correct(disp)
     pts_rect, quality = tri.disparity_to_points(disp, rect["Q"])
     pts = tri.to_left_camera(pts_rect, rect["R1"])
     if pts.shape[0] == 0:
@@ -226,7 +241,7 @@ def register_pairs(left_images: list[Path], clouds: list[PairCloud], params: dic
             # Height and tilt from the dense overlap, in-plane motion from the features.
             refined, info = refine_out_of_plane(clouds[i + 1].points, clouds[i].points, fit.transform,
                                                 params["ransac_threshold_mm"] * 1e-3 * _DENSE_DISTANCE_FACTOR,
-                                                rng=rng)
+                                                rng=rng, max_slope_deg=params["refine_max_slope_deg"])
             fit = RigidFit(refined, fit.inliers, fit.rms_m, fit.n_matches)
             entry["dense_refinement"] = info
         if fit is not None:
@@ -357,19 +372,27 @@ def _ramp_model(cfg: dict) -> RampModel:
                      top_percentile=cfg["top_percentile"])
 
 
-def section_clouds(campaign, section: str, calibration_json: str | Path, params: dict) -> list[PairCloud]:
+def section_clouds(campaign, section: str, calibration_json: str | Path, params: dict,
+                   bias_json: str | Path | None = None) -> list[PairCloud]:
     """Dense clouds of every image pair of a section's stereo measurement.
 
-    ``params`` is the config's ``stereo`` block.
+    ``params`` is the config's ``stereo`` block; ``bias_json`` the rig's
+    disparity bias from the flatness reference (no correction without it).
     """
+    from roadtex.stereo.flatness import DisparityBias
+
     from roadtex.stereo.images import read_pairs_csv
 
     m = campaign.stereo_road(section)
     if m is None:
         raise InputError(campaign.manifest_path, "measurements", f"section {section!r} has no stereo_rig road measurement")
     calib, rect = calibration_and_rectification(calibration_json, params["calibration"]["rectify_alpha"])
+    bias = None
+    if bias_json is not None:
+        bias = DisparityBias.from_json(bias_json)
+        bias.check_rectification(rect, bias_json)
     pairs = read_pairs_csv(m.path)
-    return [reconstruct_pair(p.pair_id, p.left, p.right, calib, rect, params["correlation"]) for p in pairs]
+    return [reconstruct_pair(p.pair_id, p.left, p.right, calib, rect, params["correlation"], bias) for p in pairs]
 
 
 def read_odometry(path: Path, n_pairs: int) -> np.ndarray:

@@ -156,7 +156,8 @@ def road_frame(points_cam0: np.ndarray, centres_cam0: np.ndarray, x0_m: float) -
 
 def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_distance_m: float,
                         iterations: int = 5, max_points: int = 20000,
-                        rng: np.random.Generator | None = None) -> tuple[np.ndarray, dict]:
+                        rng: np.random.Generator | None = None,
+                        max_slope_deg: float | None = None) -> tuple[np.ndarray, dict]:
     """Refine a rigid link's height and tilt by point-to-plane fitting of the dense overlap.
 
     Image features fix the in-plane motion well; the out-of-plane part (height,
@@ -165,12 +166,24 @@ def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_dis
     only the translation along it and the rotations about the two in-plane axes
     are updated.
 
+    Why only near-level points (``max_slope_deg``)
+        The two clouds see their overlap from opposite ends of their fields,
+        one looking forward, the other back. Where the surface is steep (sett
+        flanks, arrises, joint walls) a correlation subset averages a relief
+        that each view foreshortens differently, so the two clouds disagree
+        there by an amount that grows with the view angle: a bias that pitches
+        every link the same way and bends the chained road. On near-level
+        points (sett tops) both views measure the same height.
+
     Parameters
     ----------
     src, dst : ndarray, shape (N, 3), (M, 3)
         Dense clouds; ``t`` maps ``src`` into ``dst``'s frame.
     max_distance_m : float
         Pairs of points farther apart than this are not used (outside the overlap).
+    max_slope_deg : float, optional
+        Use only ``dst`` points whose local surface (12 neighbours) is within
+        this angle of the overlap's mean plane; all points when None.
 
     Returns
     -------
@@ -182,8 +195,6 @@ def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_dis
     from scipy.spatial import cKDTree
 
     rng = rng or np.random.default_rng(0)
-    if src.shape[0] > max_points:
-        src = src[rng.choice(src.shape[0], max_points, replace=False)]
     tree = cKDTree(dst)
     c = dst.mean(axis=0)
     _, _, vt = np.linalg.svd(dst[rng.choice(dst.shape[0], min(dst.shape[0], 20000), replace=False)] - c,
@@ -191,20 +202,26 @@ def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_dis
     e1, e2, n_axis = vt[0], vt[1], vt[2]
     # Local normals of dst at its points, from their 12 nearest neighbours.
     _, nb = tree.query(dst, k=12)
-
-    def normals(idx):
-        pts = dst[nb[idx]]
-        pts = pts - pts.mean(axis=1, keepdims=True)
-        cov = np.einsum("nki,nkj->nij", pts, pts)
-        _, vec = np.linalg.eigh(cov)
-        nrm = vec[:, :, 0]
-        return nrm * np.sign(nrm @ n_axis)[:, None]
+    pts = dst[nb] - dst[nb].mean(axis=1, keepdims=True)
+    _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", pts, pts))
+    del pts
+    normals = vec[:, :, 0] * np.sign(vec[:, :, 0] @ n_axis)[:, None]
+    usable = np.ones(dst.shape[0], dtype=bool)
+    if max_slope_deg is not None:
+        usable = normals @ n_axis >= np.cos(np.deg2rad(max_slope_deg))
+    d0, i0 = tree.query(apply(t, src), distance_upper_bound=max_distance_m)
+    near = np.isfinite(d0)
+    keep = np.zeros(src.shape[0], dtype=bool)
+    keep[near] = usable[i0[near]]
+    src = src[keep]
+    if src.shape[0] > max_points:
+        src = src[rng.choice(src.shape[0], max_points, replace=False)]
 
     def residual(tt):
         p = apply(tt, src)
         d, idx = tree.query(p, distance_upper_bound=max_distance_m)
         ok = np.isfinite(d)
-        nrm = normals(idx[ok])
+        nrm = normals[idx[ok]]
         r = np.einsum("ij,ij->i", p[ok] - dst[idx[ok]], nrm)
         return p[ok], r, nrm
 

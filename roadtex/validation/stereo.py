@@ -127,9 +127,34 @@ def _align(measured: RoadGrid, truth: RoadGrid, mask, params) -> np.ndarray:
     return params
 
 
+def _aligned_errors(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray, t: np.ndarray):
+    """Aligned node positions, height errors and true labels of a measured grid under transform ``t``."""
+    xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
+    p = np.column_stack([xx.ravel(), yy.ravel(), measured.z.ravel()]) @ t[:3, :3].T + t[:3, 3]
+    h = _sampler(truth)
+    err = (p[:, 2] - h(p[:, 0], p[:, 1])).reshape(measured.shape)
+    coords = np.stack([(p[:, 0] - truth.x0) / truth.dx, (p[:, 1] - truth.y0) / truth.dy])
+    lab = ndimage.map_coordinates(truth_labels.astype(float), coords, order=0, mode="nearest").reshape(measured.shape)
+    inside = ((p[:, 0] >= truth.x[0]) & (p[:, 0] <= truth.x[-1]) & (p[:, 1] >= truth.y[0])
+              & (p[:, 1] <= truth.y[-1])).reshape(measured.shape)
+    return p, err, lab, inside
+
+
+def _interior(mask: np.ndarray, margin: int) -> np.ndarray:
+    return ndimage.binary_erosion(mask, iterations=margin, border_value=1) & mask
+
+
 def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray, stone_label: int,
                   band_m=(0.005, 0.5), edge_margin_m: float = 0.002) -> tuple[dict, np.ndarray, np.ndarray]:
     """Height errors on the stone area and PSD agreement after rigid alignment.
+
+    The alignment is found in two stages: on every measured node, then on the
+    sett interiors alone, on which the figures are taken. On a track measured
+    in one registered chain the two agree; where the chain was bridged by dead
+    reckoning (untextured ramps), the separately registered islands are
+    misplaced against each other and the first alignment is a compromise
+    between them: its figures are reported too (``*_global_alignment``), and
+    the misplacement itself shows in the drift.
 
     Returns
     -------
@@ -139,28 +164,25 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
     transform : ndarray
         The 4x4 alignment (measured road frame to the section frame).
     """
-    t = align_to_truth(measured, truth)
-    xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
-    p = np.column_stack([xx.ravel(), yy.ravel(), measured.z.ravel()]) @ t[:3, :3].T + t[:3, 3]
-    h = _sampler(truth)
-    err = (p[:, 2] - h(p[:, 0], p[:, 1])).reshape(measured.shape)
-    coords = np.stack([(p[:, 0] - truth.x0) / truth.dx, (p[:, 1] - truth.y0) / truth.dy])
-    lab = ndimage.map_coordinates(truth_labels.astype(float), coords, order=0, mode="nearest").reshape(measured.shape)
-    inside = ((p[:, 0] >= truth.x[0]) & (p[:, 0] <= truth.x[-1]) & (p[:, 1] >= truth.y[0])
-              & (p[:, 1] <= truth.y[-1])).reshape(measured.shape)
+    margin = max(1, int(round(edge_margin_m / measured.dx)))
+    t_global = align_to_truth(measured, truth)
+    _, err_g, lab_g, inside_g = _aligned_errors(measured, truth, truth_labels, t_global)
+    good = np.isfinite(measured.z) & ~measured.modelled
+    stone_g = _interior((lab_g == stone_label) & inside_g, margin) & good
+    t = align_to_truth(measured, truth, stone_g) if stone_g.sum() >= _PSD_MIN_ROWS**2 else t_global
+    p, err, lab, inside = _aligned_errors(measured, truth, truth_labels, t)
     stone = (lab == stone_label) & inside
     # Within a few mm of a sett edge the surface falls steeply into the joint, and any
     # sub-millimetre registration offset shows as a large height error there: the
     # figures are taken on the sett interiors, and their share of the stone area is reported.
-    margin = max(1, int(round(edge_margin_m / measured.dx)))
-    interior = ndimage.binary_erosion(stone, iterations=margin, border_value=1) & stone
+    interior = _interior(stone, margin)
     measured_stone = interior & np.isfinite(err) & ~measured.modelled
     e = err[measured_stone]
+    e_g = err_g[stone_g]
     # PSDs of the measured grid and of the truth's own grid over the same area: no
     # re-interpolation of the truth, which would itself low-pass the short waves. The
     # area is the longest stretch of rows that is measured (not modelled) almost
     # everywhere; its few holes are interpolated.
-    good = np.isfinite(measured.z) & ~measured.modelled
     rows = good.mean(axis=1) > _PSD_MIN_ROW_COVERAGE
     start, length = _longest_run(rows)
     if length < _PSD_MIN_ROWS:
@@ -200,6 +222,9 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
         "stone_rms_error_mm": float(np.sqrt(np.mean(e**2)) * 1e3) if e.size else None,
         "stone_p90_abs_error_mm": float(np.percentile(np.abs(e), 90) * 1e3) if e.size else None,
         "all_rms_error_mm": float(np.sqrt(np.nanmean(err[~measured.modelled] ** 2)) * 1e3),
+        "stone_rms_error_mm_global_alignment": float(np.sqrt(np.mean(e_g**2)) * 1e3) if e_g.size else None,
+        "all_rms_error_mm_global_alignment": float(np.sqrt(np.nanmean(err_g[~measured.modelled] ** 2)) * 1e3),
+        "alignment_difference_mm": (np.abs(t[:3, 3] - t_global[:3, 3]) * 1e3).tolist(),
         "psd_ratio_octaves": ratios,
         "psd_max_deviation": float(max(abs(r - 1) for r in ratios)) if ratios else None,
         "psd_ratio_octaves_filled_grid": ratios_full,

@@ -56,6 +56,11 @@ if GENERATED:
     STEREO_CALIBRATION = (
         f"{CAMPAIGN_DIR}/stereo/calibration/pairs.csv" if STEREO_SECTIONS else None
     )
+    STEREO_FLATNESS = (
+        f"{CAMPAIGN_DIR}/stereo/flatness/pairs.csv"
+        if STEREO_SECTIONS and config["campaign"]["stereo_rig"]["flatness"]["views"] > 0
+        else None
+    )
 else:
     # A user's campaign exists before the run: validate it now so a bad manifest
     # fails before any job starts, naming the file and the field.
@@ -90,6 +95,12 @@ else:
             f"invalid campaign: {MANIFEST}: stereo sections use several calibrations {sorted(_cals)}; one per campaign is supported"
         )
     STEREO_CALIBRATION = str(_CAMPAIGN.measurement(_cals.pop()).path) if _cals else None
+    _flat = _CAMPAIGN.stereo_flatness() if STEREO_SECTIONS else None
+    STEREO_FLATNESS = str(_flat.path) if _flat is not None else None
+
+# The rig's disparity bias corrects the road clouds when the campaign has a flatness
+# reference and the config asks for it (stereo.flatness.use).
+USE_FLATNESS = STEREO_FLATNESS is not None and config["stereo"]["flatness"]["use"]
 
 if config["road"]["sections"] is not None:
     _unknown = set(config["road"]["sections"]) - set(_ROAD_SECTIONS)
@@ -132,6 +143,17 @@ def road_file(wildcards):
 
 def stereo_pairs(wildcards):
     return _STEREO_FILES[wildcards.section]
+
+
+def stereo_clouds_inputs(wildcards):
+    out = {
+        "manifest": MANIFEST,
+        "pairs": stereo_pairs(wildcards),
+        "calibration": "results/stereo/calibration.json",
+    }
+    if USE_FLATNESS:
+        out["bias"] = "results/stereo/disparity_bias.json"
+    return out
 
 
 def road_targets():

@@ -19,11 +19,31 @@ if STEREO_SECTIONS:
         script:
             "../../scripts/stereo_calibrate.py"
 
+    if USE_FLATNESS:
+
+        rule stereo_flatness:
+            input:
+                manifest=MANIFEST,
+                pairs=STEREO_FLATNESS,
+                calibration="results/stereo/calibration.json",
+            output:
+                "results/stereo/disparity_bias.json",
+            log:
+                "results/logs/stereo_flatness.log",
+            benchmark:
+                "results/benchmarks/stereo_flatness.tsv"
+            threads: 1
+            params:
+                stereo={
+                    k: config["stereo"][k]
+                    for k in ("calibration", "correlation", "flatness")
+                },
+            script:
+                "../../scripts/stereo_flatness.py"
+
     rule stereo_clouds:
         input:
-            manifest=MANIFEST,
-            pairs=stereo_pairs,
-            calibration="results/stereo/calibration.json",
+            unpack(stereo_clouds_inputs),
         output:
             "results/stereo/{section}/clouds.npz",
         log:

@@ -142,6 +142,18 @@ properties:
               views: {type: integer, minimum: 3, default: 14, description: Poses of the printed asymmetric circle sheet.}
               spacing_mm: {type: number, exclusiveMinimum: 0, default: 20, description: "Grid spacing s: circles at ((2j + i mod 2) s, i s)."}
               circle_diameter_mm: {type: number, exclusiveMinimum: 0, default: 10, description: Printed circle diameter.}
+          flatness:
+            type: object
+            description: "Flatness reference of the calibration session: a speckle-painted granite surface plate on the floor under the rig, imaged a few times to measure the rig's own systematic depth error."
+            additionalProperties: false
+            properties:
+              views: {type: integer, minimum: 0, default: 3, description: Image pairs of the plate (0 leaves the reference out of the campaign).}
+              plate_along_mm: {type: number, exclusiveMinimum: 0, default: 400, description: Plate size along the track direction of the rig (image y).}
+              plate_across_mm: {type: number, exclusiveMinimum: 0, default: 630, description: Plate size across (image x); it must cover the field.}
+              flatness_um: {type: number, minimum: 0, default: 3.0, description: "Certified flatness (peak to valley; DIN 876 grade 00 for 630 x 400 mm is about 3 um); the plate's true bow is drawn within it."}
+              offset_mm: {type: number, minimum: 0, default: 20, description: Largest shift of the rig over the plate between views.}
+              height_sd_mm: {type: number, minimum: 0, default: 5, description: Spread of the rig height over the plate between views.}
+              tilt_sd_deg: {type: number, minimum: 0, default: 0.5, description: Spread of the rig attitude between views.}
           odometry:
             type: object
             description: The trailer's wheel encoder.
@@ -162,12 +174,20 @@ properties:
           min_views: {type: integer, minimum: 3, default: 8, description: Fewest views with the pattern found in both images.}
           max_rms_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: Largest acceptable stereo reprojection RMS.}
           rectify_alpha: {type: number, minimum: 0, maximum: 1, default: 0.0, description: cv2.stereoRectify alpha (0 keeps only valid pixels).}
+      flatness:
+        type: object
+        description: "Correction of the rig's systematic disparity error measured on the campaign's flat reference plate (docs/stereo.md)."
+        additionalProperties: false
+        properties:
+          use: {type: boolean, default: true, description: Correct road disparities when the campaign has a stereo_rig flatness measurement.}
+          degree: {type: integer, minimum: 2, maximum: 8, default: 4, description: "Highest total degree of the bias polynomial in the image position (constant and linear terms are the plate planes')."}
+          reject_sigma: {type: number, exclusiveMinimum: 0, default: 4.0, description: Plate points farther from the fit than this many robust standard deviations are left out.}
       correlation:
         type: object
         description: Subset image correlation on rectified pairs (SGBM only as an integer seed).
         additionalProperties: false
         properties:
-          subset_px: {type: integer, minimum: 5, default: 17, description: "Subset size (odd), about 3 times the speckle size; 17 px (5 mm of road) keeps the PSD of 7-mm waves within 30 %, 31 px halves it."}
+          subset_px: {type: integer, minimum: 5, default: 11, description: "Subset size (odd). Also the spatial resolution: 11 px (3.4 mm of road) keeps 84 % of the PSD of 5-10 mm waves on the virtual paving, 17 px 71 %, 31 px halves it (docs/stereo.md)."}
           step_px: {type: integer, minimum: 1, default: 2, description: Spacing of correlated points (2 px is about 0.6 mm of road).}
           min_zncc: {type: number, minimum: -1, maximum: 1, default: 0.8, description: Points with a lower zero-normalised correlation are rejected.}
           depth_min_m: {type: number, exclusiveMinimum: 0, default: 0.35, description: Nearest road distance searched.}
@@ -183,6 +203,7 @@ properties:
           ransac_threshold_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Inlier distance of the rigid RANSAC.}
           ransac_iterations: {type: integer, minimum: 10, default: 500, description: RANSAC draws.}
           min_inliers: {type: integer, minimum: 3, default: 20, description: A pair with fewer inliers fails registration.}
+          refine_max_slope_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 5.0, description: "The dense refinement of a link's height and tilt uses overlap points whose local surface is within this angle of level: on steeper relief the forward- and backward-looking views disagree (docs/stereo.md)."}
       interpolation:
         type: object
         description: Capped inverse-distance weighting of the merged clouds onto the road grid.
