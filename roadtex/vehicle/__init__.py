@@ -1,7 +1,7 @@
-"""Vehicle stage: the road surface seen by a tyre and the tyre-road contact model.
+"""Vehicle stage: the road surface seen by a tyre, tyre-road contact models and the
+pybullet vehicles (quarter car; the trailer follows).
 
-The contact forces are computed in numpy and are meant to be applied to rigid
-bodies of a multibody engine (pybullet) as external forces, because Bullet's
-own wheel-heightfield contact is not usable on measured roads (see
-``/work/shared/notes/pybullet.md``).
+The contact forces are computed in numpy and applied to the rigid bodies of the
+multibody engine as external forces, because Bullet's own wheel-heightfield
+contact is not usable on measured roads (``../shared/notes/pybullet.md``).
 """
