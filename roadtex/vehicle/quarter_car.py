@@ -129,10 +129,16 @@ class QuarterCar:
             physicsClientId=self.client)
         # Inertias: without collision shapes pybullet would guess them; set them explicitly.
         i_w = p.wheel_spin_inertia_kg_m2
-        for link, inertia in ((-1, [1, 1, 1]), (0, [0.01] * 3), (1, [1.0] * 3), (2, [0.1] * 3), (3, [0.5 * i_w, i_w, 0.5 * i_w])):
+        for link in (-1, 0, 1, 2, 3):
             pb.changeDynamics(self.body, link, linearDamping=0, angularDamping=0, jointDamping=0,
-                              maxJointVelocity=_MAX_JOINT_VELOCITY, physicsClientId=self.client,
-                              **({} if link < 0 else {"localInertiaDiagonal": inertia}))
+                              maxJointVelocity=_MAX_JOINT_VELOCITY, physicsClientId=self.client)
+        # A separate call: given together with the damping and velocity settings, pybullet
+        # 3.2.7 left localInertiaDiagonal at zero (and a zero-inertia wheel never spins up).
+        for link, inertia in ((0, [0.01] * 3), (1, [1.0] * 3), (2, [0.1] * 3), (3, [0.5 * i_w, i_w, 0.5 * i_w])):
+            pb.changeDynamics(self.body, link, localInertiaDiagonal=inertia, physicsClientId=self.client)
+            got = pb.getDynamicsInfo(self.body, link, physicsClientId=self.client)[2]
+            if not np.allclose(got, inertia):
+                raise RuntimeError(f"pybullet did not take the inertia of link {link}: {got} instead of {inertia}")
         for j in (1, 2, 3):
             pb.setJointMotorControl2(self.body, j, pb.VELOCITY_CONTROL, force=0, physicsClientId=self.client)
         pb.resetJointState(self.body, 0, x0_m, physicsClientId=self.client)
@@ -201,7 +207,12 @@ class QuarterCar:
                                      physicsClientId=c)
             pb.applyExternalForce(self.body, 3, f.force_world_N.tolist(), pos.tolist(), pb.WORLD_FRAME,
                                   physicsClientId=c)
-            pb.applyExternalTorque(self.body, 3, f.torque_world_Nm.tolist(), pb.WORLD_FRAME, physicsClientId=c)
+            # The wheel's only rotational freedom is its spin: the moment's component along the
+            # spin axis drives the revolute joint (the other components are carried by the
+            # joints; pybullet's external torques on multibody links have had frame bugs).
+            spin_axis = rot[:, 1]
+            pb.setJointMotorControl2(self.body, 3, pb.TORQUE_CONTROL, force=float(f.torque_world_Nm @ spin_axis),
+                                     physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
         sl = slice(0, done)
         return QuarterCarRun(out["t"][sl], out["x"][sl], out["zb"][sl], out["zh"][sl], out["ang"][sl], force[sl],
