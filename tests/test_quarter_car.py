@@ -93,7 +93,7 @@ def test_quarter_car_on_the_multi_element_tyre_carries_its_weight_and_rolls():
     5 km/h (1 ms steps). The wheel starts spinning at v / r0, too slow for its rolling
     radius r_e: the brush force must spin it up to v / r_e (measured within 0.05 %),
     leaving rolling resistance (1 % of the load) as the only drag."""
-    from roadtex.vehicle.point_tyre import TyreOnRoad
+    from roadtex.vehicle.contact import TyreOnRoad
     from roadtex.vehicle.road_surface import RoadSurface
     from roadtex.vehicle.tyre import Tyre, TyreParams
 

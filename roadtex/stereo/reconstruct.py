@@ -23,6 +23,7 @@ from roadtex.errors import InputError
 from roadtex.stereo import correlate as corr
 from roadtex.stereo import triangulate as tri
 from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
+from roadtex.stereo.flatness import DisparityBias
 from roadtex.stereo.images import load_gray, load_pair
 from roadtex.stereo.interpolate import grid_from_points
 from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, refine_out_of_plane, road_frame
@@ -379,7 +380,6 @@ def section_clouds(campaign, section: str, calibration_json: str | Path, params:
     ``params`` is the config's ``stereo`` block; ``bias_json`` the rig's
     disparity bias from the flatness reference (no correction without it).
     """
-    from roadtex.stereo.flatness import DisparityBias
 
     from roadtex.stereo.images import read_pairs_csv
 

@@ -200,19 +200,25 @@ def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_dis
     _, _, vt = np.linalg.svd(dst[rng.choice(dst.shape[0], min(dst.shape[0], 20000), replace=False)] - c,
                              full_matrices=False)
     e1, e2, n_axis = vt[0], vt[1], vt[2]
-    # Local normals of dst at its points, from their 12 nearest neighbours.
-    _, nb = tree.query(dst, k=12)
-    pts = dst[nb] - dst[nb].mean(axis=1, keepdims=True)
-    _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", pts, pts))
-    del pts
-    normals = vec[:, :, 0] * np.sign(vec[:, :, 0] @ n_axis)[:, None]
-    usable = np.ones(dst.shape[0], dtype=bool)
-    if max_slope_deg is not None:
-        usable = normals @ n_axis >= np.cos(np.deg2rad(max_slope_deg))
+    # Local normals of dst from their 12 nearest neighbours, computed only where the
+    # overlap needs them (the rest of dst is never paired) and kept for the iterations.
+    normals = np.full(dst.shape, np.nan)
+
+    def normals_at(idx):
+        todo = np.unique(idx[np.isnan(normals[idx, 0])])
+        if todo.size:
+            _, nb = tree.query(dst[todo], k=12)
+            pts = dst[nb] - dst[nb].mean(axis=1, keepdims=True)
+            _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", pts, pts))
+            normals[todo] = vec[:, :, 0] * np.sign(vec[:, :, 0] @ n_axis)[:, None]
+        return normals[idx]
+
     d0, i0 = tree.query(apply(t, src), distance_upper_bound=max_distance_m)
     near = np.isfinite(d0)
     keep = np.zeros(src.shape[0], dtype=bool)
-    keep[near] = usable[i0[near]]
+    keep[near] = True
+    if max_slope_deg is not None:
+        keep[near] = normals_at(i0[near]) @ n_axis >= np.cos(np.deg2rad(max_slope_deg))
     src = src[keep]
     if src.shape[0] > max_points:
         src = src[rng.choice(src.shape[0], max_points, replace=False)]
@@ -221,7 +227,7 @@ def refine_out_of_plane(src: np.ndarray, dst: np.ndarray, t: np.ndarray, max_dis
         p = apply(tt, src)
         d, idx = tree.query(p, distance_upper_bound=max_distance_m)
         ok = np.isfinite(d)
-        nrm = normals[idx[ok]]
+        nrm = normals_at(idx[ok])
         r = np.einsum("ij,ij->i", p[ok] - dst[idx[ok]], nrm)
         return p[ok], r, nrm
 

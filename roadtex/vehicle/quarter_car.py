@@ -155,13 +155,14 @@ class QuarterCar:
     def __exit__(self, *exc):
         self.close()
 
-    def _suspension_force(self, lead_s: float = 0.0) -> float:
-        """Compression force of the spring-damper (positive pushes body up and hub down),
-        at the state predicted ``lead_s`` ahead."""
+    def _suspension_forces(self, lead_s: float) -> tuple[float, float]:
+        """Compression force of the spring-damper (positive pushes body up and hub down)
+        now and at the state predicted ``lead_s`` ahead, from one joint-state read."""
         q, qd = self.pb.getJointState(self.body, 2, physicsClientId=self.client)[:2]
         # q = hub - body reference; it rises when the suspension compresses.
-        compression = (q + lead_s * qd + self._body_offset_m) + self.spring_preload_m
-        return self.params.spring_N_per_m * compression + self.params.damper_Ns_per_m * qd
+        compression = (q + self._body_offset_m) + self.spring_preload_m
+        k, c = self.params.spring_N_per_m, self.params.damper_Ns_per_m
+        return k * compression + c * qd, k * (compression + lead_s * qd) + c * qd
 
     def run(self, speed_m_s: float, duration_s: float, dt_s: float, max_deflection_m: float = 0.2) -> QuarterCarRun:
         """Drive at constant speed; record every step.
@@ -199,11 +200,12 @@ class QuarterCar:
             out["t"][i], out["x"][i], out["zb"][i], out["zh"][i] = i * dt_s, pos[0], body_z, pos[2]
             out["ang"][i] = pb.getJointState(self.body, 3, physicsClientId=c)[0]
             force[i], torque[i], contact[i] = f.force_world_N, f.torque_world_Nm, f.in_contact
-            travel = abs(self._suspension_force() / self.params.spring_N_per_m)
+            force_now, force_mid = self._suspension_forces(0.5 * dt_s)
+            travel = abs(force_now / self.params.spring_N_per_m)
             if travel > max_deflection_m:
                 stable, message, done = False, f"suspension travel {travel:.3f} m at t = {i * dt_s:.4f} s", i + 1
                 break
-            pb.setJointMotorControl2(self.body, 2, pb.TORQUE_CONTROL, force=-self._suspension_force(0.5 * dt_s),
+            pb.setJointMotorControl2(self.body, 2, pb.TORQUE_CONTROL, force=-force_mid,
                                      physicsClientId=c)
             pb.applyExternalForce(self.body, 3, f.force_world_N.tolist(), pos.tolist(), pb.WORLD_FRAME,
                                   physicsClientId=c)

@@ -303,14 +303,16 @@ class RoadSurface:
         self.out_of_grid_queries += n_out
         return k, tx, ty, out_x, out_y
 
+    def _corners(self, k):
+        """Node heights of the cells whose lower corner has flat index ``k``: (ix, iy),
+        (ix, iy + 1), (ix + 1, iy), (ix + 1, iy + 1)."""
+        zf, ny = self._zf, self.ny
+        return zf[k], zf[k + 1], zf[k + ny], zf[k + ny + 1]
+
     def height(self, x, y) -> np.ndarray:
         """Bilinear road height (m) at points ``(x, y)`` (m), any matching shapes."""
         k, tx, ty, _, _ = self._locate(x, y)
-        zf, ny = self._zf, self.ny
-        z00 = zf[k]
-        z01 = zf[k + 1]
-        z10 = zf[k + ny]
-        z11 = zf[k + ny + 1]
+        z00, z01, z10, z11 = self._corners(k)
         a = z00 + (z10 - z00) * tx
         b = z01 + (z11 - z01) * tx
         return a + (b - a) * ty
@@ -322,11 +324,7 @@ class RoadSurface:
         zero across an edge the point was clamped to.
         """
         k, tx, ty, out_x, out_y = self._locate(x, y)
-        zf, ny = self._zf, self.ny
-        z00 = zf[k]
-        z01 = zf[k + 1]
-        z10 = zf[k + ny]
-        z11 = zf[k + ny + 1]
+        z00, z01, z10, z11 = self._corners(k)
         ex0 = z10 - z00  # rise along x on the iy edge of the cell
         ex1 = z11 - z01  # ... and on the iy + 1 edge
         a = z00 + ex0 * tx
