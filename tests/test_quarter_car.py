@@ -110,3 +110,14 @@ def test_quarter_car_on_the_multi_element_tyre_carries_its_weight_and_rolls():
     assert -0.03 * weight < fx < 0
     omega = np.median(np.diff(run.wheel_angle_rad[late]) / dt)
     assert omega == pytest.approx(speed / params.effective_rolling_radius_m, rel=0.01)
+
+
+def test_quarter_car_parameters_are_checked():
+    cfg = {f: getattr(PARAMS, f) for f in PARAMS.__dataclass_fields__}
+    assert QuarterCarParams.from_config(cfg) == PARAMS
+    with pytest.raises(ValueError, match="spring_N_per_m"):
+        QuarterCarParams.from_config({k: v for k, v in cfg.items() if k != "spring_N_per_m"})
+    with pytest.raises(ValueError, match="sprung_mass_kg must be positive"):
+        QuarterCarParams.from_config({**cfg, "sprung_mass_kg": -1.0})
+    with pytest.raises(ValueError, match="wheel_mass_kg is part of unsprung_mass_kg"):
+        QuarterCarParams.from_config({**cfg, "wheel_mass_kg": 50.0})
