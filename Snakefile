@@ -22,6 +22,7 @@ include: "workflow/rules/campaign.smk"
 include: "workflow/rules/stereo.smk"
 include: "workflow/rules/road.smk"
 include: "workflow/rules/vehicle.smk"
+include: "workflow/rules/friction.smk"
 
 
 rule all:
@@ -34,3 +35,4 @@ rule all:
         "results/tables/road_summary.md",
         validation_targets(),
         vehicle_targets(),
+        friction_targets(),

@@ -179,3 +179,30 @@ vehicle:
     exclude_end_m: 0.0
     paving_surfaces: [granite_paving, granite_paving_replica]
     max_shift_mm: 100
+
+# The friction stage (docs/friction.md): laser scans to top-topography spectra, the rubber
+# from the hysteresis test and the imprints, the thermal camera, the force-table
+# experiments and the Heinrich/Klueppel and Persson estimates, Tables 6-9.
+friction:
+  # Resamplings of each laser scan (Tables 7 and 9); the scan's own step is always kept.
+  resolutions_mm: [0.144, 0.168, 0.192, 0.216, 0.24]
+  scan: {fill_max_gap_points: 5, resample_order: 3}
+  estimate:
+    drag_step_mm: 1.0
+    cut_fraction_of_rms: 0.5
+    area_correction: divide
+    psd_bins: null
+    psd_window: hann
+    min_valid_fraction: 0.9
+    lambda_min_steps: 2.0
+    tg_C: -40.0
+    poisson_ratio: 0.5
+    n_omega: 201
+    n_projection: 96
+    persson_gamma: 1.0
+    n_q: 201
+    n_phi: 32
+  rubber: {E_glassy_Pa: 1.0e+10, E_rubbery_Pa: 1.0e+7, prony_decades: 6.0, prony_branches: 13, poisson_ratio: 0.5, reference_temperature_C: 20.0}
+  temperature_source: after
+  experiment: {min_fz_N: 15.0, position_step_mm: 1.0}
+  tables: {estimator: klueppel, rubber_model: zener, resolution_displacement_mm: null}

@@ -54,19 +54,24 @@ window) and the plane fit's pseudo-inverse (:class:`_PlaneRemover`).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import numbers
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from roadtex.errors import InputError
 from roadtex.friction import force_table
+from roadtex.friction.greenwood import SummitStatistics
 from roadtex.friction.hysteresis import (
     TREAD_BLOCK_LENGTH_M,
     HysteresisParams,
     hysteresis_friction,
+    klueppel_wavenumbers,
+    profile_psd_from_isotropic,
 )
 from roadtex.friction.persson import PerssonParams, persson_friction
 from roadtex.friction.rubber import (
@@ -102,10 +107,15 @@ __all__ = [
     "RUBBER_MODELS",
     "SPEED_LABEL_TOLERANCE",
     "TREAD_BLOCK_WIDTH_M",
+    "SPECTRA_FIELDS",
+    "SPECTRA_FORMAT",
     "EstimateParams",
+    "WindowSpectra",
     "estimate_along_scan",
+    "estimate_from_spectra",
     "experimental_trend",
     "nominal_pressure_Pa",
+    "window_spectra",
 ]
 
 #: Estimators :func:`estimate_along_scan` can run.
@@ -420,58 +430,212 @@ class _PlaneRemover:
         return (flat - design @ (pinv @ flat)).reshape(z.shape)
 
 
-def _window_estimate(window: MicroScan, speed_m_s, sigma0_Pa, rubber, params: EstimateParams, reasons: dict,
-                     planes: _PlaneRemover):
-    """One window's row (without ``x_m``); updates the NaN reason counts."""
-    nan = float("nan")
-    row = {"mu_klueppel": nan, "mu_persson": nan, "z_p_m": nan, "rms_top_m": nan,
-           "window_valid_fraction": window.valid_fraction}
-    if row["window_valid_fraction"] < params.min_valid_fraction:
-        reasons["too_few_valid_points"] += 1
-        return row, False
+# ---------------------------------------------------------------------------
+# window spectra: everything of a window that does not depend on speed or load
+# ---------------------------------------------------------------------------
+
+#: Status of a window in :class:`WindowSpectra`.
+WINDOW_OK, WINDOW_FLAT, WINDOW_TOO_FEW_POINTS, WINDOW_PSD_FAILED = 0, 1, 2, 3
+_STATUS_REASON = {WINDOW_TOO_FEW_POINTS: "too_few_valid_points", WINDOW_PSD_FAILED: "psd_failed"}
+#: :class:`EstimateParams` fields that shape the window spectra; an estimate from
+#: stored spectra must use the same values.
+SPECTRA_FIELDS = ("drag_step_m", "block_length_m", "block_width_m", "y_centre_m", "cut_fraction_of_rms",
+                  "area_correction", "psd_bins", "psd_window", "fill_max_gap_points", "min_valid_fraction",
+                  "flat_rms_m", "lambda_min_steps", "n_omega", "n_projection")
+#: Name of the file format of :meth:`WindowSpectra.save`.
+SPECTRA_FORMAT = "roadtex_window_spectra_npz"
+SPECTRA_FORMAT_VERSION = 1
+_SUMMIT_FIELDS = ("summit_density_per_m2", "summit_radius_m", "summit_height_rms_m")
+
+
+@dataclasses.dataclass(frozen=True)
+class WindowSpectra:
+    """Top-topography spectra of every block position along a scan.
+
+    Speed, load, temperature and rubber do not enter: a surface and
+    resolution is processed once, then estimated at every displacement and
+    speed (:func:`estimate_from_spectra`).
+
+    Attributes
+    ----------
+    x_m : ndarray, shape (n,)
+        Window centres along the drag line, m.
+    status : ndarray of int, shape (n,)
+        ``WINDOW_OK``, ``WINDOW_FLAT`` (no texture, ``mu = 0``),
+        ``WINDOW_TOO_FEW_POINTS`` or ``WINDOW_PSD_FAILED``.
+    valid_fraction, rms_top_m : ndarray, shape (n,)
+        Valid points of the window; rms of its top topography, m (NaN when
+        not computed).
+    q_radpm : ndarray, shape (m,)
+        Radial PSD nodes shared by all windows (same shape and step), rad/m.
+    C_m4 : ndarray, shape (n, m)
+        Isotropic top PSD per window, m^4; 0 where a ring is empty, NaN rows
+        for windows that are not ``WINDOW_OK``.
+    qx_radpm : ndarray, shape (k,)
+        :func:`~roadtex.friction.hysteresis.klueppel_wavenumbers` of the band.
+    C1_m3 : ndarray, shape (n, k)
+        Profile PSD along the drag direction at ``qx_radpm`` per window, m^3.
+    summits : ndarray, shape (n, 3)
+        Greenwood-Williamson summit density (m^-2), radius (m) and height rms
+        (m) of the window (McCool, from the PSD); NaN where the spectrum is too
+        narrow for GW.
+    dx_m, dy_m : float
+        Scan steps, m.
+    params : dict
+        The :data:`SPECTRA_FIELDS` of the :class:`EstimateParams` used.
+    """
+
+    x_m: np.ndarray
+    status: np.ndarray
+    valid_fraction: np.ndarray
+    rms_top_m: np.ndarray
+    q_radpm: np.ndarray
+    C_m4: np.ndarray
+    qx_radpm: np.ndarray
+    C1_m3: np.ndarray
+    summits: np.ndarray
+    dx_m: float
+    dy_m: float
+    params: dict
+
+    def __len__(self) -> int:
+        return int(self.x_m.size)
+
+    def save(self, path) -> None:
+        """Write the spectra as an NPZ file (format :data:`SPECTRA_FORMAT`; see docs/formats.md)."""
+        meta = {"format": SPECTRA_FORMAT, "version": SPECTRA_FORMAT_VERSION, "dx_m": self.dx_m, "dy_m": self.dy_m,
+                "params": self.params}
+        with open(path, "wb") as fh:
+            np.savez(fh, x_m=self.x_m, status=self.status, valid_fraction=self.valid_fraction,
+                     rms_top_m=self.rms_top_m, q_radpm=self.q_radpm, C_m4=self.C_m4, qx_radpm=self.qx_radpm,
+                     C1_m3=self.C1_m3, summits=self.summits, meta=np.array(json.dumps(meta, sort_keys=True)))
+
+    @classmethod
+    def load(cls, path) -> WindowSpectra:
+        """Read :meth:`save`'s file; :class:`~roadtex.errors.InputError` naming the field when malformed."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except (OSError, ValueError) as err:
+            raise InputError(path, "file", f"not a readable NPZ file ({err})") from err
+        fields = ("x_m", "status", "valid_fraction", "rms_top_m", "q_radpm", "C_m4", "qx_radpm", "C1_m3",
+                  "summits", "meta")
+        missing = [f for f in fields if f not in arrays]
+        if missing:
+            raise InputError(path, missing[0], f"missing array (a {SPECTRA_FORMAT} file holds {list(fields)})")
+        try:
+            meta = json.loads(str(arrays.pop("meta")))
+        except json.JSONDecodeError as err:
+            raise InputError(path, "meta", f"not JSON ({err})") from err
+        if meta.get("format") != SPECTRA_FORMAT or meta.get("version") != SPECTRA_FORMAT_VERSION:
+            raise InputError(path, "meta.format", f"expected {SPECTRA_FORMAT} version {SPECTRA_FORMAT_VERSION}, "
+                                                  f"got {meta.get('format')!r} version {meta.get('version')!r}")
+        n, m, k = arrays["x_m"].size, arrays["q_radpm"].size, arrays["qx_radpm"].size
+        shapes = {"status": (n,), "valid_fraction": (n,), "rms_top_m": (n,), "C_m4": (n, m), "C1_m3": (n, k),
+                  "summits": (n, len(_SUMMIT_FIELDS))}
+        for name, shape in shapes.items():
+            if arrays[name].shape != shape:
+                raise InputError(path, name, f"shape {arrays[name].shape}, expected {shape} "
+                                             f"({n} windows, {m} PSD nodes, {k} Klueppel nodes)")
+        if n == 0 or np.any(np.diff(arrays["x_m"]) <= 0):
+            raise InputError(path, "x_m", "window centres must be a non-empty, strictly increasing array")
+        return cls(dx_m=float(meta["dx_m"]), dy_m=float(meta["dy_m"]), params=dict(meta["params"]),
+                   **{k: v for k, v in arrays.items()})
+
+
+def _spectra_params(params: EstimateParams) -> dict:
+    return {f: getattr(params, f) for f in SPECTRA_FIELDS}
+
+
+def _window_spectrum(window: MicroScan, params: EstimateParams, planes: _PlaneRemover, q_expected, qx, h_params):
+    """``(status, rms_top, C, C1, summits)`` of one window."""
+    nan_summits = np.full(len(_SUMMIT_FIELDS), np.nan)
+    if window.valid_fraction < params.min_valid_fraction:
+        return WINDOW_TOO_FEW_POINTS, np.nan, None, None, nan_summits
     try:
         z_levelled = planes.residual(window)
     except ValueError:
-        reasons["psd_failed"] += 1
-        return row, False
+        return WINDOW_PSD_FAILED, np.nan, None, None, nan_summits
     valid = np.isfinite(z_levelled)
     if float(np.sqrt(np.mean(z_levelled[valid] ** 2))) < params.flat_rms_m:
-        # No texture: a hysteresis-only model dissipates nothing.
-        row.update(rms_top_m=0.0, z_p_m=0.0, **{f"mu_{e}": 0.0 for e in params.estimators})
-        return row, True
+        return WINDOW_FLAT, 0.0, None, None, nan_summits
     if params.cut_fraction_of_rms is None:
         z_top = z_levelled[valid]
     else:
         z_top = top_topography(z_levelled, params.cut_fraction_of_rms)[0][valid]
-    row["rms_top_m"] = float(np.std(z_top))
+    rms_top = float(np.std(z_top))
     try:
         q, C = top_psd(window, params.cut_fraction_of_rms, params.psd_bins, spacing="log",
                        window=params.psd_window, area_correction=params.area_correction,
                        max_missing_fraction=1.0 - params.min_valid_fraction)
+        if q_expected is not None and (q.shape != q_expected.shape or not np.allclose(q, q_expected, rtol=1e-12)):
+            raise ValueError("PSD nodes differ between windows of one scan")
         keep = C > 0  # log-log interpolation needs positive nodes; an empty ring carries nothing
-        q, C = q[keep], C[keep]
-        if q.size < 2:
+        if keep.sum() < 2:
             raise ValueError("fewer than two positive PSD nodes")
     except ValueError:
-        reasons["psd_failed"] += 1
-        return row, False
-    if "klueppel" in params.estimators:
-        try:
-            res = hysteresis_friction(q, C, rubber, speed_m_s, sigma0_Pa, params=params.hysteresis_params(window.dx_m))
-            if not math.isfinite(res.mu):
-                raise ValueError("non-finite mu")
-            row["mu_klueppel"], row["z_p_m"] = res.mu, res.z_p_m
-        except ValueError:
-            reasons["klueppel_failed"] += 1
-    if "persson" in params.estimators:
-        try:
-            mu = persson_friction(q, C, rubber, speed_m_s, sigma0_Pa, params=params.persson_params()).mu
-            if not math.isfinite(mu):
-                raise ValueError("non-finite mu")
-            row["mu_persson"] = mu
-        except ValueError:
-            reasons["persson_failed"] += 1
-    return row, False
+        return WINDOW_PSD_FAILED, rms_top, None, None, nan_summits
+    C1 = profile_psd_from_isotropic(qx, q[keep], C[keep], h_params.n_projection)
+    try:
+        s = SummitStatistics.from_psd(q[keep], C[keep])
+        summits = np.array([getattr(s, f) for f in _SUMMIT_FIELDS])
+    except ValueError:
+        summits = nan_summits
+    return WINDOW_OK, rms_top, (q, np.where(keep, C, 0.0)), C1, summits
+
+
+def window_spectra(scan: MicroScan, params: EstimateParams = EstimateParams()) -> WindowSpectra:
+    """Top PSD, projected profile spectrum and GW summits of every block position along a scan.
+
+    Parameters
+    ----------
+    scan : MicroScan
+        The strip under the drag line (x along the drag direction), heights
+        in m; dropouts NaN. Each window is levelled on its own and short
+        dropouts are bridged here (``params.fill_max_gap_points``).
+    params : EstimateParams, optional
+        Only :data:`SPECTRA_FIELDS` matter here.
+
+    Returns
+    -------
+    WindowSpectra
+
+    Raises
+    ------
+    ValueError
+        For a footprint that does not fit in the scan.
+    """
+    if not isinstance(scan, MicroScan):
+        raise TypeError(f"scan must be a MicroScan, got {type(scan).__name__}")
+    if params.fill_max_gap_points is not None and np.isnan(scan.z_m).any():
+        scan, _ = fill_holes(scan, params.fill_max_gap_points)
+    h_params = params.hysteresis_params(scan.dx_m)
+    qx = klueppel_wavenumbers(h_params)
+    planes = _PlaneRemover()
+    q_nodes = None
+    xs, status, valid, rms, C_rows, C1_rows, summit_rows = [], [], [], [], [], [], []
+    for x_centre, window in windows_along(scan, params.block_length_m, params.block_width_m, params.drag_step_m,
+                                          params.y_centre_m):
+        st, rms_top, psd, C1, summits = _window_spectrum(window, params, planes, q_nodes, qx, h_params)
+        if psd is not None and q_nodes is None:
+            q_nodes = psd[0]
+        xs.append(float(x_centre))
+        status.append(st)
+        valid.append(window.valid_fraction)
+        rms.append(rms_top)
+        C_rows.append(None if psd is None else psd[1])
+        C1_rows.append(C1)
+        summit_rows.append(summits)
+    if q_nodes is None:
+        q_nodes = np.zeros(0)
+    C_m4 = np.array([np.full(q_nodes.size, np.nan) if c is None else c for c in C_rows]).reshape(len(xs), -1)
+    C1_m3 = np.array([np.full(qx.size, np.nan) if c is None else c for c in C1_rows]).reshape(len(xs), -1)
+    return WindowSpectra(
+        x_m=np.asarray(xs), status=np.asarray(status, dtype=np.int8), valid_fraction=np.asarray(valid),
+        rms_top_m=np.asarray(rms), q_radpm=q_nodes, C_m4=C_m4, qx_radpm=qx, C1_m3=C1_m3,
+        summits=np.asarray(summit_rows).reshape(len(xs), len(_SUMMIT_FIELDS)), dx_m=float(scan.dx_m),
+        dy_m=float(scan.dy_m), params=_spectra_params(params))
 
 
 # ---------------------------------------------------------------------------
@@ -479,9 +643,92 @@ def _window_estimate(window: MicroScan, speed_m_s, sigma0_Pa, rubber, params: Es
 # ---------------------------------------------------------------------------
 
 
+def _check_spectra_params(spectra: WindowSpectra, params: EstimateParams) -> None:
+    wanted = _spectra_params(params)
+    differ = {k: (spectra.params.get(k), v) for k, v in wanted.items() if spectra.params.get(k) != v}
+    if differ:
+        text = ", ".join(f"{k}: spectra {a!r}, estimate {b!r}" for k, (a, b) in sorted(differ.items()))
+        raise ValueError(f"the window spectra were computed with other parameters than this estimate ({text})")
+
+
+def estimate_from_spectra(spectra: WindowSpectra, speed_m_s: float, sigma0_Pa: float, temperature_C: float | None,
+                          rubber=None, params: EstimateParams = EstimateParams()) -> pd.DataFrame:
+    """Friction estimates at every window of :func:`window_spectra`.
+
+    Parameters are those of :func:`estimate_along_scan`, with the scan
+    replaced by its window spectra (made with the same
+    :data:`SPECTRA_FIELDS` of ``params``, else ValueError).
+    """
+    if not isinstance(spectra, WindowSpectra):
+        raise TypeError(f"spectra must be WindowSpectra, got {type(spectra).__name__}")
+    _check_spectra_params(spectra, params)
+    if not (_is_number(speed_m_s) and speed_m_s > 0):
+        raise ValueError(f"speed_m_s must be a positive number, got {speed_m_s!r}")
+    if not (_is_number(sigma0_Pa) and sigma0_Pa > 0):
+        raise ValueError(f"sigma0_Pa must be a positive number, got {sigma0_Pa!r}")
+    material = params.build_rubber() if rubber is None else rubber
+    if not callable(getattr(material, "modulus", None)):
+        raise TypeError("rubber must have a modulus(omega_rad_s) method")
+    at_temperature, wlf = _rubber_at(material, temperature_C, params)
+    memo = _MemoModulus(at_temperature)
+    h_params = params.hysteresis_params(spectra.dx_m)
+    p_params = params.persson_params()
+    v, sigma0 = float(speed_m_s), float(sigma0_Pa)
+
+    reasons = {r: 0 for r in NAN_REASONS}
+    n = len(spectra)
+    nan = np.full(n, np.nan)
+    out = {"mu_klueppel": nan.copy(), "mu_persson": nan.copy(), "z_p_m": nan.copy()}
+    for i in range(n):
+        st = int(spectra.status[i])
+        if st == WINDOW_FLAT:
+            # No texture: a hysteresis-only model dissipates nothing.
+            out["z_p_m"][i] = 0.0
+            for e in params.estimators:
+                out[f"mu_{e}"][i] = 0.0
+            continue
+        if st != WINDOW_OK:
+            reasons[_STATUS_REASON[st]] += 1
+            continue
+        keep = spectra.C_m4[i] > 0
+        q, C = spectra.q_radpm[keep], spectra.C_m4[i][keep]
+        if "klueppel" in params.estimators:
+            try:
+                if not np.all(np.isfinite(spectra.summits[i])):
+                    raise ValueError("spectrum too narrow for Greenwood-Williamson summits")
+                summits = SummitStatistics(*(float(s) for s in spectra.summits[i]))
+                res = hysteresis_friction(q, C, memo, v, sigma0, summits=summits, params=h_params,
+                                          profile_psd_m3=spectra.C1_m3[i])
+                if not math.isfinite(res.mu):
+                    raise ValueError("non-finite mu")
+                out["mu_klueppel"][i], out["z_p_m"][i] = res.mu, res.z_p_m
+            except ValueError:
+                reasons["klueppel_failed"] += 1
+        if "persson" in params.estimators:
+            try:
+                mu = persson_friction(q, C, memo, v, sigma0, params=p_params).mu
+                if not math.isfinite(mu):
+                    raise ValueError("non-finite mu")
+                out["mu_persson"][i] = mu
+            except ValueError:
+                reasons["persson_failed"] += 1
+    frame = pd.DataFrame({"x_m": spectra.x_m, **out, "rms_top_m": spectra.rms_top_m,
+                          "window_valid_fraction": spectra.valid_fraction}, columns=list(ESTIMATE_COLUMNS))
+    frame.attrs.update(
+        nan_reasons=reasons, flat_windows=int(np.sum(spectra.status == WINDOW_FLAT)), n_windows=n,
+        speed_m_s=v, sigma0_Pa=sigma0, temperature_C=None if temperature_C is None else float(temperature_C),
+        wlf=wlf, dx_m=float(spectra.dx_m), dy_m=float(spectra.dy_m), estimators=list(params.estimators),
+        modulus_evaluations=memo.misses, params=dataclasses.asdict(params),
+    )
+    return frame
+
+
 def estimate_along_scan(scan: MicroScan, speed_m_s: float, sigma0_Pa: float, temperature_C: float | None,
                         rubber=None, params: EstimateParams = EstimateParams()) -> pd.DataFrame:
     """Friction estimates every ``params.drag_step_m`` along the drag line of a scan.
+
+    :func:`window_spectra` then :func:`estimate_from_spectra`; a study at
+    several speeds or loads should compute the spectra once.
 
     Parameters
     ----------
@@ -524,45 +771,12 @@ def estimate_along_scan(scan: MicroScan, speed_m_s: float, sigma0_Pa: float, tem
     ValueError
         For a non-positive speed or pressure, or a footprint that does not
         fit in the scan.
-
-    Notes
-    -----
-    Time: 5.7 s (best of three, 5.7-10 s on a loaded 2-CPU machine) for a
-    250 mm x 40 mm scan at 0.12 mm, 219 windows; see the module notes.
     """
-    if not isinstance(scan, MicroScan):
-        raise TypeError(f"scan must be a MicroScan, got {type(scan).__name__}")
     if not (_is_number(speed_m_s) and speed_m_s > 0):
         raise ValueError(f"speed_m_s must be a positive number, got {speed_m_s!r}")
     if not (_is_number(sigma0_Pa) and sigma0_Pa > 0):
         raise ValueError(f"sigma0_Pa must be a positive number, got {sigma0_Pa!r}")
-    material = params.build_rubber() if rubber is None else rubber
-    if not callable(getattr(material, "modulus", None)):
-        raise TypeError("rubber must have a modulus(omega_rad_s) method")
-    at_temperature, wlf = _rubber_at(material, temperature_C, params)
-    memo = _MemoModulus(at_temperature)
-
-    if params.fill_max_gap_points is not None and np.isnan(scan.z_m).any():
-        scan, _ = fill_holes(scan, params.fill_max_gap_points)
-
-    reasons = {r: 0 for r in NAN_REASONS}
-    planes = _PlaneRemover()
-    flat = 0
-    rows = []
-    for x_centre, window in windows_along(scan, params.block_length_m, params.block_width_m, params.drag_step_m,
-                                          params.y_centre_m):
-        row, is_flat = _window_estimate(window, float(speed_m_s), float(sigma0_Pa), memo, params, reasons, planes)
-        flat += is_flat
-        rows.append({"x_m": float(x_centre), **row})
-    out = pd.DataFrame(rows, columns=list(ESTIMATE_COLUMNS))
-    out.attrs.update(
-        nan_reasons=reasons, flat_windows=int(flat), n_windows=len(rows), speed_m_s=float(speed_m_s),
-        sigma0_Pa=float(sigma0_Pa), temperature_C=None if temperature_C is None else float(temperature_C),
-        wlf=wlf, dx_m=float(scan.dx_m), dy_m=float(scan.dy_m), estimators=list(params.estimators),
-        modulus_evaluations=memo.misses, params=dataclasses.asdict(params),
-    )
-    return out
-
+    return estimate_from_spectra(window_spectra(scan, params), speed_m_s, sigma0_Pa, temperature_C, rubber, params)
 
 # ---------------------------------------------------------------------------
 # the experimental trend line

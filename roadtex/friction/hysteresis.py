@@ -64,6 +64,7 @@ evaluated at ``omega * aT(T)``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 
@@ -84,8 +85,10 @@ __all__ = [
     "TREAD_BLOCK_LENGTH_M",
     "HysteresisParams",
     "HysteresisResult",
+    "gauss_legendre",
     "hysteresis_friction",
     "interpolate_psd",
+    "klueppel_wavenumbers",
     "profile_psd_from_isotropic",
     "shifted_modulus",
     "temporal_height_psd",
@@ -100,6 +103,19 @@ TREAD_BLOCK_LENGTH_M = 32e-3
 THESIS_SCAN_STEP_M = 0.12e-3
 # The shortest wavelength a sampled profile resolves is two steps (Nyquist).
 _NYQUIST_STEPS = 2.0
+
+
+@functools.lru_cache(maxsize=8)
+def gauss_legendre(n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1], cached (read-only arrays).
+
+    numpy recomputes them by an eigenvalue solve on every call, which cost two
+    thirds of a Klueppel estimate on a scan window.
+    """
+    x, w = np.polynomial.legendre.leggauss(int(n_nodes))
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
 
 
 def interpolate_psd(q_eval_radpm, q_radpm, C_m4):
@@ -146,7 +162,7 @@ def profile_psd_from_isotropic(qx_radpm, q_radpm, C_m4, n_nodes: int = 96):
         raise ValueError("qx_radpm must be positive")
     u_lo = np.arccosh(np.maximum(1.0, q[0] / qx))
     u_hi = np.arccosh(np.maximum(1.0, q[-1] / qx))
-    x, w = np.polynomial.legendre.leggauss(int(n_nodes))
+    x, w = gauss_legendre(int(n_nodes))
     half = 0.5 * (u_hi - u_lo)
     u = (u_lo + half)[:, None] + half[:, None] * x[None, :]
     q_on_path = qx[:, None] * np.cosh(u)
@@ -177,6 +193,18 @@ def temporal_slope_psd(omega_rad_s, q_radpm, C_m4, v_m_s: float, n_nodes: int = 
     omega = np.asarray(omega_rad_s, dtype=float)
     qx = omega / v_m_s
     return qx**2 * profile_psd_from_isotropic(qx, q_radpm, C_m4, n_nodes) / v_m_s
+
+
+def klueppel_wavenumbers(params: HysteresisParams) -> np.ndarray:
+    """Wavenumbers ``q_x = omega / v`` of the Klueppel frequency grid, rad/m.
+
+    The band ``2 pi v / xi .. 2 pi v / lambda_min`` divided by ``v`` does not
+    depend on the speed, so the projected slope spectrum on these nodes is a
+    property of the surface alone: compute it once per surface
+    (:func:`profile_psd_from_isotropic`) and pass it to
+    :func:`hysteresis_friction` as ``profile_psd_m3`` for every speed.
+    """
+    return np.geomspace(2.0 * math.pi / params.xi_m, 2.0 * math.pi / params.lambda_min_m, params.n_omega | 1)
 
 
 def _check_speed(v_m_s):
@@ -269,7 +297,8 @@ def hysteresis_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *
                         z_p_m: float | None = None, summits: SummitStatistics | None = None,
                         params: HysteresisParams = HysteresisParams(),
                         temperature_C: float | None = None,
-                        aT: Callable[[float], float] | None = None) -> HysteresisResult:
+                        aT: Callable[[float], float] | None = None,
+                        profile_psd_m3=None) -> HysteresisResult:
     """Klueppel hysteresis friction ``mu_H`` at sliding speed ``v``.
 
     Parameters
@@ -291,6 +320,10 @@ def hysteresis_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *
         Rubber temperature (with ``aT``), e.g. measured or ambient + flash.
     aT : callable, optional
         Time-temperature shift, ``E_T(omega) = E_ref(omega * aT(T))``.
+    profile_psd_m3 : array_like, optional
+        ``C1`` of ``q_radpm, C_m4`` at :func:`klueppel_wavenumbers` of
+        ``params`` (:func:`profile_psd_from_isotropic`), precomputed because it
+        does not depend on the speed; computed here when omitted.
 
     Returns
     -------
@@ -313,9 +346,18 @@ def hysteresis_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *
     elif not (np.isfinite(z_p_m) and z_p_m >= 0):
         raise ValueError(f"z_p_m must be non-negative and finite, got {z_p_m}")
 
-    omega = np.geomspace(omega_min, omega_max, params.n_omega | 1)
+    qx = klueppel_wavenumbers(params)
+    if profile_psd_m3 is None:
+        C1 = profile_psd_from_isotropic(qx, q, C, params.n_projection)
+    else:
+        C1 = np.asarray(profile_psd_m3, dtype=float)
+        if C1.shape != qx.shape or not np.all(np.isfinite(C1) & (C1 >= 0)):
+            raise ValueError(f"profile_psd_m3 must hold {qx.size} finite, non-negative values (the nodes of "
+                             f"klueppel_wavenumbers), got shape {C1.shape}")
+    omega = qx * v_m_s
     loss = shifted_modulus(rubber, omega, temperature_C, aT).imag
-    S = temporal_slope_psd(omega, q, C, v_m_s, params.n_projection)
+    # temporal_slope_psd on the same nodes: S(omega) = q_x^2 C1(q_x) / v.
+    S = qx**2 * C1 / v_m_s
     # omega E'' S d omega = omega^2 E'' S d ln omega on the log grid.
     integral = integrate.simpson(omega**2 * loss * S, x=np.log(omega))
     mu = KLUEPPEL_PREFACTOR * z_p_m / (sigma0_Pa * v_m_s) * integral

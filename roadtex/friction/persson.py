@@ -43,7 +43,7 @@ import numpy as np
 from scipy import integrate, special
 
 from roadtex.friction.greenwood import validate_psd
-from roadtex.friction.hysteresis import interpolate_psd, shifted_modulus
+from roadtex.friction.hysteresis import gauss_legendre, interpolate_psd, shifted_modulus
 from roadtex.params import from_mapping
 
 __all__ = [
@@ -180,7 +180,7 @@ def persson_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *,
     ln_q = np.log(q)
     C = interpolate_psd(q, q_nodes, C_nodes)
 
-    x, w = np.polynomial.legendre.leggauss(params.n_phi)
+    x, w = gauss_legendre(params.n_phi)
     phi = 0.25 * math.pi * (x + 1.0)
     w_phi = 0.25 * math.pi * w
     cos_phi = np.cos(phi)
@@ -191,6 +191,11 @@ def persson_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *,
 
     # dq = q d(ln q).
     G = integrate.cumulative_simpson(q**4 * C * stiffness_term, x=ln_q, initial=0.0) / 8.0
+    # G integrates a non-negative function, so it never decreases; cumulative Simpson's
+    # piecewise parabolas can still dip between nodes where a measured PSD jumps (a
+    # negative G gives P = NaN). Holding the running maximum keeps the exact G wherever
+    # it rises and changes it only where the quadrature is locally wrong.
+    G = np.maximum.accumulate(np.maximum(G, 0.0))
     with np.errstate(divide="ignore"):
         P = special.erf(0.5 / np.sqrt(G))  # G = 0 at q0: full contact, erf(inf) = 1
     S = params.gamma + (1.0 - params.gamma) * P**2

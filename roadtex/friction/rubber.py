@@ -552,6 +552,71 @@ def damping_from_loop(x_m, F_N, v_m_s: float) -> float:
     return loop_crossings(x_m, F_N).dF_N / (2.0 * v_m_s)
 
 
+#: Motions of the hysteresis test :func:`loop_damping_N_s_m` knows.
+LOOP_MOTIONS = ("triangular", "sinusoidal")
+
+
+def shear_factor_m(contact_area_m2: float, thickness_m: float, compression_m: float,
+                   poisson_ratio: float = 0.5) -> float:
+    """``k / E`` of a block sheared in the hysteresis test, m: ``A / ((h - d) 2 (1 + nu))``.
+
+    The shear modulus is ``E / (2 (1 + nu))`` and the compressed block of
+    thickness ``h - d`` and contact area ``A`` is sheared as a whole.
+    """
+    h = float(thickness_m) - float(compression_m)
+    if not (_is_number(contact_area_m2) and contact_area_m2 > 0 and h > 0 and 0 <= poisson_ratio < 0.5 + 1e-12):
+        raise ValueError(f"shear factor needs a positive area and thickness above the compression, got area "
+                         f"{contact_area_m2!r} m^2, thickness {thickness_m!r} m, compression {compression_m!r} m, "
+                         f"poisson_ratio {poisson_ratio!r}")
+    return float(contact_area_m2) / (h * 2.0 * (1.0 + float(poisson_ratio)))
+
+
+def loop_damping_N_s_m(material, shear_factor: float, amplitude_m: float, v_m_s, motion: str = "triangular"):
+    """Damping ``dF(x = 0) / (2 v)`` a noise-free loop of a linear viscoelastic block gives.
+
+    Parameters
+    ----------
+    material : Prony or Zener
+        The rubber (a Zener is one Maxwell branch ``E_m - E_e`` on ``E_e``).
+    shear_factor : float
+        ``k / E`` of the block, m (:func:`shear_factor_m`).
+    amplitude_m : float
+        Stroke half-range, m.
+    v_m_s : float or array_like
+        Feed speed (triangular) or peak speed (sinusoidal), m/s.
+    motion : {"triangular", "sinusoidal"}
+
+    Returns
+    -------
+    float or ndarray
+        In N s/m. Sinusoidal: ``k''(omega) / omega`` with ``omega = v / A``.
+        Triangular (constant feed, instant reversals): each Maxwell branch of
+        stiffness ``k_j`` and time ``tau_j`` reaches its periodic state, whose
+        force at mid-stroke gives ``k_j tau_j [1 - (1 + tanh a_j) exp(-a_j)]``
+        with ``a_j = A / (v tau_j)``; the elastic branch adds nothing.
+    """
+    if motion not in LOOP_MOTIONS:
+        raise ValueError(f"motion must be one of {LOOP_MOTIONS}, got {motion!r}")
+    v = np.asarray(v_m_s, dtype=np.float64)
+    if not (np.all(np.isfinite(v)) and np.all(v > 0)):
+        raise ValueError(f"v_m_s must be positive, got {v_m_s!r}")
+    if not (_is_number(amplitude_m) and amplitude_m > 0 and _is_number(shear_factor) and shear_factor > 0):
+        raise ValueError("amplitude_m and shear_factor must be positive numbers")
+    if motion == "sinusoidal":
+        omega = v / amplitude_m
+        out = shear_factor * np.asarray(material.modulus(omega)).imag / omega
+    else:
+        if isinstance(material, Zener):
+            E_k, tau = np.array([material.E_m_Pa - material.E_e_Pa]), np.array([material.tau_s])
+        elif isinstance(material, Prony):
+            E_k, tau = np.asarray(material.E_k_Pa), np.asarray(material.tau_k_s)
+        else:
+            raise TypeError(f"triangular loops need a Zener or Prony material, got {type(material).__name__}")
+        a = amplitude_m / (v[..., None] * tau)
+        out = np.sum(shear_factor * E_k * tau * (1.0 - (1.0 + np.tanh(a)) * np.exp(-a)), axis=-1)
+    return _float_if_scalar(out)
+
+
 def viscosity_Pa_s(c_N_s_m, thickness_m, area_m2):
     """Shear viscosity ``eta = c * thickness / area`` in Pa s of a sheared block."""
     if np.any(np.asarray(thickness_m) <= 0) or np.any(np.asarray(area_m2) <= 0):

@@ -700,3 +700,25 @@ def windows_along(scan: MicroScan, window_length_m: float, window_width_m: float
                               y0_m=scan.y0_m + j0 * scan.dy_m)
         yield window.x0_m + half, window
         k += 1
+
+
+def write_scan(path, scan: MicroScan, processing: dict | None = None) -> Path:
+    """Write a (processed) scan as ``roadtex_scan_npz``, atomically; :func:`read_scan` reads it back.
+
+    The scan's own metadata is kept (the instrument's record) and
+    ``processing`` is stored under ``metadata_json["processing"]``, appended
+    to any earlier processing steps.
+    """
+    from roadtex.atomic import write_atomic
+
+    if not isinstance(scan, MicroScan):
+        raise TypeError(f"scan must be a MicroScan, got {type(scan).__name__}")
+    meta = {k: v for k, v in dict(scan.meta).items() if k not in ("format", "format_version")}
+    steps = list(meta.pop("processing", []) or [])
+    if processing:
+        steps.append(processing)
+    meta.update(format=SCAN_FORMAT, format_version=SCAN_FORMAT_VERSION, processing=steps)
+    arrays = {"z_m": np.asarray(scan.z_m, dtype=np.float64), "dx_m": np.float64(scan.dx_m),
+              "dy_m": np.float64(scan.dy_m), "x0_m": np.float64(scan.x0_m), "y0_m": np.float64(scan.y0_m),
+              "metadata_json": np.array(json.dumps(meta, sort_keys=True, default=float))}
+    return write_atomic(Path(path), lambda fh: np.savez(fh, **arrays))

@@ -235,3 +235,102 @@ def read_lepton_frame(path) -> np.ndarray:
         raise InputError(path, "counts", f"values up to {int(image.max())} exceed the {COUNT_BITS}-bit "
                          f"maximum {MAX_COUNT}")
     return image
+
+
+# ---------------------------------------------------------------------------
+# regions and the calibration series (format thermal_calibration_csv)
+# ---------------------------------------------------------------------------
+
+#: Columns of a ``thermal_calibration_csv`` file, in order.
+CALIBRATION_COLUMNS = ("frame", "time_s", "reference_T_C")
+
+
+def disk_mask(region_px: dict, shape=FRAME_SHAPE) -> np.ndarray:
+    """Pixels whose centres lie within ``radius`` of ``(centre_row, centre_col)``."""
+    try:
+        r0, c0, radius = (float(region_px[k]) for k in ("centre_row", "centre_col", "radius"))
+    except (KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"a disk region needs numeric centre_row, centre_col and radius, got {region_px!r}") from err
+    rows, cols = np.indices(shape)
+    mask = (rows - r0) ** 2 + (cols - c0) ** 2 <= radius ** 2
+    if not mask.any():
+        raise ValueError(f"disk region {region_px!r} selects no pixel of a {shape[1]} x {shape[0]} frame")
+    return mask
+
+
+def rectangle_mask(region_px: dict, shape=FRAME_SHAPE) -> np.ndarray:
+    """Pixels ``[row0, row0 + rows) x [col0, col0 + cols)``, which must lie inside the frame."""
+    try:
+        r0, c0, nr, nc = (region_px[k] for k in ("row0", "col0", "rows", "cols"))
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"a rectangle region needs row0, col0, rows and cols, got {region_px!r}") from err
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (r0, c0, nr, nc)):
+        raise ValueError(f"rectangle region values must be integers, got {region_px!r}")
+    if r0 < 0 or c0 < 0 or nr < 1 or nc < 1 or r0 + nr > shape[0] or c0 + nc > shape[1]:
+        raise ValueError(f"rectangle region {region_px!r} does not lie inside a {shape[1]} x {shape[0]} frame")
+    mask = np.zeros(shape, dtype=bool)
+    mask[r0:r0 + nr, c0:c0 + nc] = True
+    return mask
+
+
+def read_calibration_series(path, region_px: dict):
+    """The calibration pairs of a cooling-target series: mean raw counts and reference temperature.
+
+    Parameters
+    ----------
+    path : path-like
+        ``thermal_calibration_csv``: columns :data:`CALIBRATION_COLUMNS`;
+        ``frame`` is a raw frame's path relative to the CSV's folder.
+    region_px : dict
+        The averaged disk (``centre_row``, ``centre_col``, ``radius``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``frame``, ``time_s``, ``reference_T_C``, ``counts_mean`` (mean raw
+        count over the region), in file order.
+
+    Raises
+    ------
+    InputError
+        Naming the file (the CSV or a frame) and the field: missing columns,
+        non-numeric or non-finite values, time not increasing, fewer than
+        :data:`MIN_CALIBRATION_POINTS` rows, a frame that cannot be read.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError as err:
+        raise InputError(path, "file", "does not exist") from err
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
+        raise InputError(path, "file", f"is not a readable CSV file ({err})") from err
+    missing = [c for c in CALIBRATION_COLUMNS if c not in df.columns]
+    if missing:
+        raise InputError(path, missing[0], f"missing column; expected {list(CALIBRATION_COLUMNS)}, "
+                                           f"found {list(df.columns)}")
+    if len(df) < MIN_CALIBRATION_POINTS:
+        raise InputError(path, "rows", f"{len(df)} calibration images; a quadratic fit with a residual needs at "
+                                       f"least {MIN_CALIBRATION_POINTS}")
+    for col in ("time_s", "reference_T_C"):
+        values = pd.to_numeric(df[col], errors="coerce")
+        bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=float)))
+        if bad.size:
+            raise InputError(path, col, f"row {int(bad[0]) + 2}: {df[col].iloc[bad[0]]!r} is not a finite number")
+        df[col] = values.astype(float)
+    if np.any(np.diff(df["time_s"].to_numpy()) <= 0):
+        i = int(np.flatnonzero(np.diff(df["time_s"].to_numpy()) <= 0)[0])
+        raise InputError(path, "time_s", f"row {i + 3}: time must increase (the series is one cooling run)")
+    try:
+        mask = disk_mask(region_px)
+    except ValueError as err:
+        raise InputError(path, "region_px", str(err)) from err
+    counts = []
+    for name in df["frame"].astype(str):
+        frame = read_lepton_frame(path.parent / name)
+        counts.append(float(frame[mask].mean()))
+    out = df[list(CALIBRATION_COLUMNS)].copy()
+    out["frame"] = out["frame"].astype(str)
+    out["counts_mean"] = counts
+    return out

@@ -6,7 +6,7 @@ description: >
   Defaults are those of the full study.
 type: object
 additionalProperties: false
-required: [seed, campaign, stereo, road, vehicle]
+required: [seed, campaign, stereo, road, vehicle, friction]
 properties:
   seed:
     type: integer
@@ -512,6 +512,67 @@ properties:
             default: [granite_paving, granite_paving_replica]
             description: Segment surfaces that make the paving-only window.
           max_shift_mm: {type: number, exclusiveMinimum: 0, default: 100, description: Largest distance shift searched when aligning a measured log to a simulation by cross-correlation of Fz.}
+
+  friction:
+    type: object
+    description: "The friction stage (docs/friction.md): scans, rubber, thermal camera, force-table experiments, estimates, Tables 6-9."
+    additionalProperties: false
+    properties:
+      resolutions_mm:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [0.144, 0.168, 0.192, 0.216, 0.24]
+        description: Steps each laser scan is resampled to (cubic spline) for the resolution study (Tables 7 and 9); the scan's own step is always kept. Each is its own job.
+      scan:
+        type: object
+        additionalProperties: false
+        properties:
+          fill_max_gap_points: {type: integer, minimum: 1, default: 5, description: "Dropout runs up to this many points are bridged before windowing (0.6 mm at 0.12 mm: below the shortest wavelengths the estimate uses)."}
+          resample_order: {type: integer, minimum: 1, maximum: 5, default: 3, description: Spline order of the resampling.}
+      estimate:
+        type: object
+        description: The estimate along each scanned drag line (roadtex/friction/estimate.py, EstimateParams); the block footprint and drag line come from the manifest.
+        additionalProperties: false
+        properties:
+          drag_step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Advance of the block between estimates (the thesis's 1 mm).}
+          cut_fraction_of_rms: {type: [number, "null"], default: 0.5, description: "Top-topography cutting plane in rms above the mean (Sun et al. 2025, Materials 18, 3643); null: the whole levelled window."}
+          area_correction: {enum: [divide, none], default: divide, description: Area-fraction correction of the top PSD.}
+          psd_bins: {type: [integer, "null"], minimum: 2, default: null, description: Log-spaced radial PSD bins; null the default density.}
+          psd_window: {enum: [hann, null], default: hann, description: Taper of each window's FFT.}
+          min_valid_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: A window with fewer valid points gives no estimate (the PSD's hole budget).}
+          lambda_min_steps: {type: number, exclusiveMinimum: 0, default: 2.0, description: Shortest Klueppel wavelength in scan steps (2, the Nyquist wavelength).}
+          tg_C: {type: number, default: -40.0, description: "Glass transition of the model rubber for WLF. The thesis's 30 C puts every bench temperature below Tg, where WLF does not hold; -40 C is typical of SBR-based tread compounds."}
+          poisson_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: Rubber Poisson ratio.}
+          n_omega: {type: integer, minimum: 3, default: 201, description: Klueppel frequency nodes.}
+          n_projection: {type: integer, minimum: 4, default: 96, description: Gauss-Legendre nodes of the 2-D to 1-D PSD projection.}
+          persson_gamma: {type: number, minimum: 0, maximum: 1, default: 1.0, description: "Persson's S = gamma + (1 - gamma) P^2 (1: the 2001 form)."}
+          n_q: {type: integer, minimum: 3, default: 201, description: Persson wavenumber nodes.}
+          n_phi: {type: integer, minimum: 2, default: 32, description: Persson angle nodes.}
+      rubber:
+        type: object
+        description: The two rubber models fitted to the hysteresis test (roadtex/friction/rubber_fit.py).
+        additionalProperties: false
+        properties:
+          E_glassy_Pa: {type: number, exclusiveMinimum: 0, default: 1.0e+10, description: "Glassy modulus E_m (thesis, after Persson: 10 GPa)."}
+          E_rubbery_Pa: {type: number, exclusiveMinimum: 0, default: 1.0e+7, description: "Rubbery modulus E_e (thesis: 10 MPa)."}
+          prony_decades: {type: number, exclusiveMinimum: 0, default: 6.0, description: "Span of the broad Prony series' relaxation times; (E_glassy / E_rubbery)^2 = 6 decades gives tan delta near 1."}
+          prony_branches: {type: integer, minimum: 2, default: 13, description: Maxwell branches of the Prony series.}
+          poisson_ratio: {type: number, minimum: 0, maximum: 0.5, default: 0.5, description: Rubber Poisson ratio in the sheared block of the hysteresis test.}
+          reference_temperature_C: {type: number, default: 20.0, description: Temperature of the fitted master curve (the room of the hysteresis test).}
+      temperature_source: {enum: [after, before, ambient], default: after, description: "Rubber temperature of an estimate: the thermal frame after the run (the thesis's local surface temperature), before it, or the reference temperature."}
+      experiment:
+        type: object
+        additionalProperties: false
+        properties:
+          min_fz_N: {type: number, exclusiveMinimum: 0, default: 15.0, description: mu is undefined where the normal force is below this (about ten times the load cells' noise).}
+          position_step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Position bins of mu along the drag line.}
+      tables:
+        type: object
+        additionalProperties: false
+        properties:
+          estimator: {enum: [klueppel, persson], default: klueppel, description: Estimator of Tables 6-9 (the thesis's is Heinrich/Klueppel).}
+          rubber_model: {enum: [zener, prony], default: zener, description: "Rubber of Tables 6-9: the thesis's Zener per speed or the broad Prony fit (both are in every estimate file)."}
+          resolution_displacement_mm: {type: [number, "null"], default: null, description: "Displacement of the resolution tables (7 and 9); null: each surface's largest (the thesis's 3 mm)."}
 
 $defs:
   trailer:

@@ -60,7 +60,7 @@ import pandas as pd
 from scipy import ndimage
 
 from roadtex.atomic import write_atomic
-from roadtex.friction.rubber import LOG_COLUMNS, Prony
+from roadtex.friction.rubber import LOG_COLUMNS, Prony, loop_damping_N_s_m
 from roadtex.params import from_mapping
 
 # Thesis section 3.1.2: CNC feed speeds of the hysteresis test, 1-12 m/min.
@@ -214,15 +214,8 @@ class RubberRigSpec:
         dict
             ``viscoelastic_N_s_m``, ``friction_N_s_m`` and their sum ``total_N_s_m``.
         """
-        v, A = float(speed_m_s), self.amplitude_m
-        if self.motion == "sinusoidal":
-            omega = v / A
-            visc = float(np.imag(self.shear_stiffness_N_m(omega))) / omega
-        else:
-            k_j = self.shear_factor_m * np.asarray(self.rubber.E_k_Pa)
-            tau = np.asarray(self.rubber.tau_k_s)
-            a = A / (v * tau)
-            visc = float(np.sum(k_j * tau * (1.0 - (1.0 + np.tanh(a)) * np.exp(-a))))
+        v = float(speed_m_s)
+        visc = float(loop_damping_N_s_m(self.rubber, self.shear_factor_m, self.amplitude_m, v, self.motion))
         fric = self.friction_force_N / v
         return {"viscoelastic_N_s_m": visc, "friction_N_s_m": fric, "total_N_s_m": visc + fric}
 

@@ -1,0 +1,261 @@
+"""The tread rubber from the bench: loop damping per speed, the thesis's Zener and a broad Prony fit.
+
+The hysteresis test (thesis section 3.1.2) gives one damping coefficient per
+CNC speed, ``c = dF(x = 0) / (2 v)``
+(:func:`roadtex.friction.rubber.damping_from_loop`). Two rubber models are
+built from it:
+
+``zener`` (the thesis's method)
+    ``eta = c (h - d) / A(d)`` (shear of the compressed block, ``A`` from the
+    imprint at the test's compression) and ``tau = eta / E_m`` (thesis
+    section 1.1.3), with the thesis's ``E_m`` and ``E_e``; one Zener element
+    per speed, so the element the estimate uses at a speed is the one that
+    speed's loop gave.
+``prony`` (the multi-element alternative)
+    A broad Prony series (:meth:`~roadtex.friction.rubber.Prony.broad`)
+    between the same moduli, ``tau_max / tau_min`` fixed (six decades give
+    ``tan delta`` near 1, the shape of tread compounds), plus a
+    rate-independent loop opening ``2 F_f`` (micro-slip at the bonded edges,
+    a Jenkins element, which reads as a damping ``F_f / v``). The position of
+    the relaxation spectrum (``log10 tau_min``) and ``F_f`` are fitted by
+    least squares on ``ln c`` over all speeds with the closed-form loop
+    damping of the model (:func:`roadtex.friction.rubber.loop_damping_N_s_m`).
+    Only the viscoelastic part enters the friction estimate.
+
+A single Zener element is far too sharp for a tread compound (its loss
+tangent peaks at about 16 with the thesis's moduli): the rubber figure
+compares the two models' loop damping with the measured one and their loss
+tangents over the friction band.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+
+from roadtex.friction.rubber import (
+    THESIS_E_E_PA,
+    THESIS_E_M_PA,
+    Prony,
+    Zener,
+    damping_from_loop,
+    loop_damping_N_s_m,
+    relaxation_time_s,
+    shear_factor_m,
+    viscosity_Pa_s,
+)
+from roadtex.params import from_mapping
+
+__all__ = ["DAMPING_COLUMNS", "RUBBER_MODELS", "RubberFitParams", "contact_area_at", "damping_table", "fit_rubber",
+           "rubber_for_speed"]
+
+#: Columns of :func:`damping_table`.
+DAMPING_COLUMNS = ("speed_m_min", "speed_m_s", "damping_N_s_per_m", "viscosity_Pa_s", "tau_zener_s",
+                   "fz_mean_N", "n_cycles")
+RUBBER_MODELS = ("zener", "prony")
+# Speeds of a rubber record match a requested speed to this relative tolerance
+# (7 m/min may arrive as 7, 7.0 or 0.11666... * 60).
+_SPEED_RTOL = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class RubberFitParams:
+    """Moduli and shape of the two rubber models (config ``friction.rubber``).
+
+    Attributes
+    ----------
+    E_glassy_Pa, E_rubbery_Pa : float
+        ``E_m`` and ``E_e`` of the thesis (10 GPa, 10 MPa, after Persson).
+    prony_decades : float
+        ``log10(tau_max / tau_min)`` of the broad Prony series; 6 gives
+        ``tan delta`` near 1 between the thesis's moduli.
+    prony_branches : int
+        Maxwell branches (at least two per decade keep the ripple small).
+    poisson_ratio : float
+        Of the rubber (0.5, incompressible).
+    """
+
+    E_glassy_Pa: float = THESIS_E_M_PA
+    E_rubbery_Pa: float = THESIS_E_E_PA
+    prony_decades: float = 6.0
+    prony_branches: int = 13
+    poisson_ratio: float = 0.5
+
+    def __post_init__(self):
+        if not (self.E_glassy_Pa > self.E_rubbery_Pa > 0):
+            raise ValueError(f"rubber fit needs E_glassy_Pa > E_rubbery_Pa > 0, got {self.E_glassy_Pa!r}, "
+                             f"{self.E_rubbery_Pa!r}")
+        if not (math.isfinite(self.prony_decades) and self.prony_decades > 0):
+            raise ValueError(f"rubber fit prony_decades must be positive, got {self.prony_decades!r}")
+        if not (isinstance(self.prony_branches, int) and self.prony_branches >= 2):
+            raise ValueError(f"rubber fit prony_branches must be an integer >= 2, got {self.prony_branches!r}")
+        if not 0 <= self.poisson_ratio <= 0.5:
+            raise ValueError(f"rubber fit poisson_ratio must lie in [0, 0.5], got {self.poisson_ratio!r}")
+
+    @classmethod
+    def from_config(cls, config: Mapping) -> RubberFitParams:
+        return from_mapping(cls, config, "friction.rubber")
+
+    def prony(self, log10_tau_min_s: float) -> Prony:
+        return Prony.broad(self.E_glassy_Pa, self.E_rubbery_Pa, 10.0 ** log10_tau_min_s,
+                           10.0 ** (log10_tau_min_s + self.prony_decades), self.prony_branches)
+
+
+def contact_area_at(areas: pd.DataFrame, displacement_mm: float) -> float:
+    """Imprint contact area at a displacement, m^2, linear between measured displacements.
+
+    ``areas`` has ``displacement_mm`` and ``contact_area_m2``. Outside the
+    measured range there is no honest value: ValueError.
+    """
+    d = areas["displacement_mm"].to_numpy(dtype=float)
+    a = areas["contact_area_m2"].to_numpy(dtype=float)
+    order = np.argsort(d)
+    d, a = d[order], a[order]
+    tol = 1e-9 * max(1.0, abs(displacement_mm))
+    if not (d[0] - tol <= displacement_mm <= d[-1] + tol):
+        raise ValueError(f"no imprint covers a displacement of {displacement_mm:g} mm (imprints at "
+                         f"{', '.join(f'{v:g}' for v in d)} mm)")
+    return float(np.interp(displacement_mm, d, a))
+
+
+def damping_table(logs: Sequence, thickness_m: float, compression_m: float, contact_area_m2: float
+                  ) -> pd.DataFrame:
+    """Damping, viscosity and the thesis's Zener relaxation time per speed.
+
+    Parameters
+    ----------
+    logs : sequence of (DataFrame, float)
+        Hysteresis logs (:func:`~roadtex.friction.rubber.read_hysteresis_log`)
+        with their CNC speed in m/min.
+    thickness_m, compression_m : float
+        Uncompressed block thickness and the test's compression.
+    contact_area_m2 : float
+        Contact area at the compression (imprint).
+
+    Returns
+    -------
+    DataFrame
+        :data:`DAMPING_COLUMNS`, speeds ascending.
+    """
+    rows = []
+    for df, speed_m_min in logs:
+        v = float(speed_m_min) / 60.0
+        c = damping_from_loop(df["x_m"].to_numpy(), df["fx_N"].to_numpy(), v)
+        eta = viscosity_Pa_s(c, thickness_m - compression_m, contact_area_m2)
+        rows.append({"speed_m_min": float(speed_m_min), "speed_m_s": v, "damping_N_s_per_m": float(c),
+                     "viscosity_Pa_s": float(eta), "tau_zener_s": float(relaxation_time_s(eta, THESIS_E_M_PA)),
+                     "fz_mean_N": float(df["fz_N"].mean()), "n_cycles": int(_cycles(df["x_m"].to_numpy()))})
+    if not rows:
+        raise ValueError("no hysteresis logs: the rubber needs at least one loop")
+    out = pd.DataFrame(rows, columns=list(DAMPING_COLUMNS)).sort_values("speed_m_min", ignore_index=True)
+    if out["speed_m_min"].duplicated().any():
+        raise ValueError(f"two hysteresis logs at one speed: {out['speed_m_min'].tolist()}")
+    return out
+
+
+def _cycles(x: np.ndarray) -> int:
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    return max(len(up) - 1, 0)
+
+
+def fit_rubber(damping: pd.DataFrame, amplitude_m: float, thickness_m: float, compression_m: float,
+               contact_area_m2: float, motion: str, params: RubberFitParams = RubberFitParams()) -> dict:
+    """Both rubber models from the damping per speed (JSON-serialisable record).
+
+    Parameters
+    ----------
+    damping : DataFrame
+        :func:`damping_table`.
+    amplitude_m, thickness_m, compression_m, contact_area_m2 : float
+        The test's stroke half-range, block thickness, compression and the
+        contact area at that compression.
+    motion : {"triangular", "sinusoidal"}
+    params : RubberFitParams
+
+    Returns
+    -------
+    dict
+        ``zener``: moduli and ``tau_s`` per speed; ``prony``: the fitted
+        ``log10_tau_min_s`` and ``friction_force_N`` with standard errors,
+        the Prony parameters (``from_config`` form), the rms of ``ln c``
+        residuals and the model's loop damping per speed; ``test``: the
+        geometry used.
+    """
+    v = damping["speed_m_s"].to_numpy(dtype=float)
+    c = damping["damping_N_s_per_m"].to_numpy(dtype=float)
+    if np.any(~np.isfinite(c)) or np.any(c <= 0):
+        raise ValueError(f"loop damping must be positive at every speed, got {c.tolist()} N s/m")
+    k_per_E = shear_factor_m(contact_area_m2, thickness_m, compression_m, params.poisson_ratio)
+
+    def model(theta):
+        visc = loop_damping_N_s_m(params.prony(theta[0]), k_per_E, amplitude_m, v, motion)
+        return np.atleast_1d(visc) + max(theta[1], 0.0) / v, np.atleast_1d(visc)
+
+    def residual(theta):
+        return np.log(model(theta)[0]) - np.log(c)
+
+    # Start from the spectrum placed where the loop's frequencies (v / A) sit in its
+    # middle, and half the smallest rate-independent opening the data allow.
+    omega_mid = math.sqrt(v.min() * v.max()) / amplitude_m
+    start = [-math.log10(omega_mid) - 0.5 * params.prony_decades, 0.5 * float(np.min(c * v))]
+    best = None
+    # A few starts along the spectrum's position: ln c is not convex in it.
+    for shift in (-3.0, 0.0, 3.0):
+        res = optimize.least_squares(residual, [start[0] + shift, start[1]],
+                                     bounds=([-15.0, 0.0], [5.0, np.inf]), x_scale=[1.0, max(start[1], 1e-6)])
+        if best is None or res.cost < best.cost:
+            best = res
+    theta = best.x
+    dof = max(v.size - 2, 1)
+    s2 = 2.0 * best.cost / dof
+    try:
+        cov = np.linalg.inv(best.jac.T @ best.jac) * s2
+        se = [float(math.sqrt(max(cov[i, i], 0.0))) for i in range(2)]
+    except np.linalg.LinAlgError:
+        se = [float("nan"), float("nan")]
+    total, visc = model(theta)
+    prony = params.prony(float(theta[0]))
+    zener = {"E_m_Pa": params.E_glassy_Pa, "E_e_Pa": params.E_rubbery_Pa,
+             "tau_s_by_speed": {f"{s:g}": float(t) for s, t in zip(damping["speed_m_min"], damping["tau_zener_s"])}}
+    return {
+        "zener": zener,
+        "prony": {
+            "log10_tau_min_s": float(theta[0]), "log10_tau_min_s_se": se[0],
+            "friction_force_N": float(theta[1]), "friction_force_N_se": se[1],
+            "rms_log_residual": float(np.sqrt(np.mean(residual(theta) ** 2))),
+            "config": {"E_glassy_Pa": params.E_glassy_Pa, "E_rubbery_Pa": params.E_rubbery_Pa,
+                       "tau_min_s": 10.0 ** float(theta[0]),
+                       "tau_max_s": 10.0 ** (float(theta[0]) + params.prony_decades), "n": params.prony_branches},
+            "E_inf_Pa": prony.E_inf_Pa, "E_k_Pa": list(prony.E_k_Pa), "tau_k_s": list(prony.tau_k_s),
+            "loop_damping_N_s_per_m": [float(x) for x in total],
+            "viscoelastic_damping_N_s_per_m": [float(x) for x in visc],
+        },
+        "test": {"amplitude_m": float(amplitude_m), "thickness_m": float(thickness_m),
+                 "compression_m": float(compression_m), "contact_area_m2": float(contact_area_m2),
+                 "shear_factor_m": k_per_E, "motion": motion, "speeds_m_min": damping["speed_m_min"].tolist()},
+        "params": dataclasses.asdict(params),
+    }
+
+
+def rubber_for_speed(record: Mapping, model: str, speed_m_min: float):
+    """The rubber the estimate uses at a speed: ``(model name, rubber_params mapping)``.
+
+    ``zener`` takes the element of that speed's loop (ValueError if the
+    hysteresis test did not run at that speed); ``prony`` the fitted series.
+    """
+    if model not in RUBBER_MODELS:
+        raise ValueError(f"rubber model must be one of {RUBBER_MODELS}, got {model!r}")
+    if model == "prony":
+        p = record["prony"]
+        return "prony", {"E_inf_Pa": p["E_inf_Pa"], "E_k_Pa": list(p["E_k_Pa"]), "tau_k_s": list(p["tau_k_s"])}
+    z = record["zener"]
+    for key, tau in z["tau_s_by_speed"].items():
+        if math.isclose(float(key), float(speed_m_min), rel_tol=_SPEED_RTOL):
+            return "zener", {"E_m_Pa": z["E_m_Pa"], "E_e_Pa": z["E_e_Pa"], "tau_s": float(tau)}
+    raise ValueError(f"the hysteresis test has no loop at {speed_m_min:g} m/min (speeds "
+                     f"{', '.join(z['tau_s_by_speed'])} m/min), so the thesis's Zener element is undefined there")
