@@ -21,13 +21,13 @@ campaign:
   # One measured trailer run at half tyre resolution (the full study: two, double).
   wft: {repeats: 1, tyre_resolution: half, start_x_m: -0.5}
   # The micro campaign in miniature (tests/test_micro_campaign.py generates it, about 10 s):
-  # 60 and 80 mm strips (28 and 48 mm drags), one displacement per surface, two speeds and a
+  # 80 mm strips (48 mm drags), one displacement per surface, two speeds and a
   # 0.1 mm true surface.
   micro:
-    scan_targets: {concrete_strip_length_mm: 60, paving_strip_length_mm: 80}
+    scan_targets: {concrete_strip_length_mm: 80, paving_strip_length_mm: 80}
     drag: {concrete_displacements_mm: [2], paving_displacements_mm: [3], speeds_m_min: [6, 12], true_step_mm: 0.1}
     rubber_rig: {speeds_m_min: [6, 12]}
-    imprints: {displacements_mm: [2]}
+    imprints: {displacements_mm: [2, 3]}
 stereo:
   correlation: {subset_px: 21, step_px: 1, min_zncc: 0.8, depth_min_m: 0.35, depth_max_m: 0.7}
   interpolation: {step_mm: 1.0, radius_mm: 2.0, k: 8, power: 2.0}
@@ -43,3 +43,6 @@ vehicle:
   study:
     quarter_car_speeds_kmh: [5, 15]
     tyre_resolution_roads_mm: [1]
+# One resampling per scan (the full study: five).
+friction:
+  resolutions_mm: [0.24]

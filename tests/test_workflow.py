@@ -100,6 +100,90 @@ def test_vehicle_artefacts(generated):
     assert len(list((r / "figures" / "vehicle").glob("*.png"))) == 5
 
 
+FRICTION_TABLES = ("table6_concrete_displacement", "table7_concrete_resolution", "table8_paving_displacement",
+                   "table9_paving_resolution")
+
+
+def test_friction_artefacts(generated):
+    r = generated / "results"
+    # the test config: concrete at 2 mm, paving at 3 mm, 6 and 12 m/min, scans at 0.12 and 0.24 mm
+    for name in FRICTION_TABLES:
+        t = pd.read_csv(r / "tables" / f"{name}.csv")
+        assert t["velocity_m_per_min"].tolist() == [6, 12]
+        values = t.drop(columns="velocity_m_per_min")
+        assert np.isfinite(values.to_numpy()).all() and (values > 0).all().all()
+        assert (r / "tables" / f"{name}.md").read_text().startswith("# Table ")
+    assert list(pd.read_csv(r / "tables" / "table7_concrete_resolution.csv").columns)[1:] == [
+        "res_0.120mm_pct", "res_0.240mm_pct"]
+    # Table 7's 0.120 mm column is Table 6's estimation column (one reference, one grid)
+    t6 = pd.read_csv(r / "tables" / "table6_concrete_displacement.csv")
+    t7 = pd.read_csv(r / "tables" / "table7_concrete_resolution.csv")
+    np.testing.assert_allclose(t7["res_0.120mm_pct"], t6["disp2_estimation_pct"], rtol=1e-5)
+    cond = pd.read_csv(r / "tables" / "friction_conditions.csv")
+    assert len(cond) == 8
+    np.testing.assert_allclose(cond["sigma0_Pa"], cond["fz_N"] / cond["contact_area_m2"], rtol=1e-5)
+    # the block warms while sliding, so the after frame is above the room's 20 C
+    assert (cond["temperature_C"] > 20).all()
+    for col in ("mu_klueppel_zener_mean", "mu_persson_prony_mean"):
+        assert ((cond[col] > 0) & (cond[col] < 20)).all()
+    rubber = json.loads((r / "friction" / "rubber" / "rubber.json").read_text())
+    assert rubber["prony"]["rms_log_residual"] < 0.2
+    est = pd.read_parquet(r / "friction" / "estimate" / "concrete" / "d2mm_v6mpm_0.12mm.parquet")
+    assert {"x_m", "mu_klueppel_zener", "mu_persson_zener", "mu_klueppel_prony", "mu_persson_prony"} <= set(est)
+    assert np.all(np.diff(est["x_m"]) > 0)
+    temps = pd.read_csv(r / "friction" / "thermal" / "temperatures.csv")
+    assert (temps["rise_K"] > 0).all()
+    figures = sorted(p.name for p in (r / "figures" / "friction").glob("*.png"))
+    assert figures == ["contact_area.png", "resolution.png", "rubber.png", "temperature_rise.png",
+                       "thermal_calibration.png", "traces_concrete.png", "traces_paving.png"]
+    for png in (r / "figures" / "friction").glob("*.png"):
+        assert png.stat().st_size > 20_000
+
+
+def test_bad_friction_inputs_fail_cleanly(generated, tmp_path):
+    """Damaged bench files: each reader's job fails naming the file and the field, with no output."""
+    user = tmp_path / "user_campaign"
+    shutil.copytree(generated / "results" / "campaign", user, ignore=shutil.ignore_patterns("truth", ".*"))
+    log = user / "micro" / "force_table" / "concrete_d2mm_v06mpm.csv"
+    rows = log.read_text().splitlines()
+    log.write_text("\n".join(rows[:200] + rows[260:]) + "\n")  # 60 samples lost: a gap in time_s
+    frame = user / "micro" / "thermal" / "paving_d3mm_v06mpm_after.png"
+    import cv2
+
+    cv2.imwrite(str(frame), np.zeros((50, 70), dtype=np.uint16))  # not a Lepton's 80 x 60
+    cal = user / "micro" / "thermal" / "calibration.csv"
+    cal.write_text("\n".join(cal.read_text().splitlines()[:4]) + "\n")  # three images: too short to fit
+    scan_path = user / "micro" / "scans" / "paving.npz"
+    with np.load(scan_path, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["z_m"] = np.full_like(arrays["z_m"], np.nan)
+    np.savez(scan_path, **arrays)
+    work = tmp_path / "work"
+    work.mkdir()
+    cfg = work / "user.yaml"
+    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
+    targets = {
+        "results/friction/experiment/concrete/runs.csv": ("friction_experiment/concrete.log", log.name, "time_s"),
+        "results/friction/thermal/calibration.json": ("friction_thermal_calibration.log", cal.name, "rows"),
+        "results/friction/scans/paving/native.npz": ("friction_scan/paving.log", scan_path.name, "z_m"),
+    }
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(work), "-j2", "--keep-going", *targets, "--configfile",
+                           str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True, cwd=work)
+    assert proc.returncode != 0
+    for target, (log_name, file_name, field) in targets.items():
+        assert not (work / target).exists(), target
+        text = (work / "results" / "logs" / log_name).read_text()
+        assert file_name in text and f": {field}:" in text, text[-2000:]
+    # the wrong-size frame fails the temperatures once the calibration is good again
+    shutil.copy(generated / "results" / "campaign" / "micro" / "thermal" / "calibration.csv", cal)
+    target = "results/friction/thermal/temperatures.csv"
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(work), "-j2", target, "--configfile",
+                           str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True, cwd=work)
+    assert proc.returncode != 0 and not (work / target).exists()
+    text = (work / "results" / "logs" / "friction_temperatures.log").read_text()
+    assert frame.name in text and ": size:" in text, text[-2000:]
+
+
 def test_second_run_has_nothing_to_do(generated):
     proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
     assert "Nothing to be done" in proc.stdout + proc.stderr
@@ -128,6 +212,10 @@ def test_processing_never_needs_truth(generated, tmp_path):
         np.testing.assert_allclose(ga.z, gb.z, rtol=0, atol=1e-7)
     # the vehicle stage reads the user's wheel-force logs and gives the same tables
     for name in ("table3_quarter_car_road_resolution", "table4_trailer_sim_vs_experiment"):
+        pd.testing.assert_frame_equal(pd.read_csv(generated / "results" / "tables" / f"{name}.csv"),
+                                      pd.read_csv(work / "results" / "tables" / f"{name}.csv"))
+    # the friction stage reads the user's bench files and gives the same tables
+    for name in FRICTION_TABLES:
         pd.testing.assert_frame_equal(pd.read_csv(generated / "results" / "tables" / f"{name}.csv"),
                                       pd.read_csv(work / "results" / "tables" / f"{name}.csv"))
     # nothing the user provided is modified

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from roadtex.errors import InputError
 from roadtex.friction import force_table
 from roadtex.friction.estimate import experimental_trend
 
@@ -54,7 +55,13 @@ def run_summary(runs: Sequence[DragLog], min_fz_N: float = force_table.DEFAULT_M
     """One row per run: steady sliding's load and ``mu`` and the static peak (:data:`RUN_COLUMNS`)."""
     rows = []
     for r in runs:
-        w = force_table.sliding_window(r.df, min_fz_N=min_fz_N)
+        try:
+            w = force_table.sliding_window(r.df, min_fz_N=min_fz_N)
+        except ValueError as err:
+            path = r.df.attrs.get("path")
+            if path:
+                raise InputError(path, "fx_N/fz_N", f"no steady sliding found: {err}") from err
+            raise ValueError(f"run {r.run_id}: no steady sliding found: {err}") from err
         fz = r.df["fz_N"].to_numpy()[w.mask_slice]
         x = r.df["x_m"].to_numpy()
         rows.append({"run": r.run_id, "surface": r.surface, "displacement_mm": r.displacement_mm,

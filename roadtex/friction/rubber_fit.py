@@ -245,8 +245,9 @@ def fit_rubber(damping: pd.DataFrame, amplitude_m: float, thickness_m: float, co
 def rubber_for_speed(record: Mapping, model: str, speed_m_min: float):
     """The rubber the estimate uses at a speed: ``(model name, rubber_params mapping)``.
 
-    ``zener`` takes the element of that speed's loop (ValueError if the
-    hysteresis test did not run at that speed); ``prony`` the fitted series.
+    ``zener`` takes the element of that speed's loop, log-log interpolated
+    between tested speeds (ValueError outside them); ``prony`` the fitted
+    series.
     """
     if model not in RUBBER_MODELS:
         raise ValueError(f"rubber model must be one of {RUBBER_MODELS}, got {model!r}")
@@ -254,8 +255,14 @@ def rubber_for_speed(record: Mapping, model: str, speed_m_min: float):
         p = record["prony"]
         return "prony", {"E_inf_Pa": p["E_inf_Pa"], "E_k_Pa": list(p["E_k_Pa"]), "tau_k_s": list(p["tau_k_s"])}
     z = record["zener"]
-    for key, tau in z["tau_s_by_speed"].items():
-        if math.isclose(float(key), float(speed_m_min), rel_tol=_SPEED_RTOL):
-            return "zener", {"E_m_Pa": z["E_m_Pa"], "E_e_Pa": z["E_e_Pa"], "tau_s": float(tau)}
-    raise ValueError(f"the hysteresis test has no loop at {speed_m_min:g} m/min (speeds "
-                     f"{', '.join(z['tau_s_by_speed'])} m/min), so the thesis's Zener element is undefined there")
+    speeds = np.array([float(k) for k in z["tau_s_by_speed"]])
+    taus = np.array([float(t) for t in z["tau_s_by_speed"].values()])
+    order = np.argsort(speeds)
+    speeds, taus = speeds[order], taus[order]
+    v = float(speed_m_min)
+    if not (speeds[0] * (1 - _SPEED_RTOL) <= v <= speeds[-1] * (1 + _SPEED_RTOL)):
+        raise ValueError(f"the hysteresis test ran at {speeds[0]:g}-{speeds[-1]:g} m/min, so the thesis's Zener "
+                         f"element is undefined at {v:g} m/min (no extrapolation)")
+    # Between tested speeds, log-log interpolation of tau (the damping follows a power of v).
+    tau = float(np.exp(np.interp(math.log(v), np.log(speeds), np.log(taus))))
+    return "zener", {"E_m_Pa": z["E_m_Pa"], "E_e_Pa": z["E_e_Pa"], "tau_s": tau}

@@ -46,7 +46,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import interpolate, ndimage
 
 from roadtex.errors import InputError
 from roadtex.surface import holes, psd
@@ -636,6 +635,8 @@ def resample(scan: MicroScan, step_m: float, order: int = 3) -> MicroScan:
     # An interpolating spline with FITPACK's end conditions: unlike ndimage's prefiltered
     # splines it needs no mirror or constant extension, which would bend a sloped
     # surface near the edges. Index coordinates keep the knots well conditioned.
+    from scipy import interpolate, ndimage  # on first use: every estimate job imports this module
+
     spline = interpolate.RectBivariateSpline(np.arange(nx), np.arange(ny), filled, kx=order, ky=order, s=0)
     z_new = spline(ix, iy)
     if hole.any():

@@ -29,7 +29,8 @@ from roadtex.friction.rubber_fit import contact_area_at
 from roadtex.tables import friction_tables as ftab
 
 __all__ = ["ESTIMATE_RUBBER_KEYS", "TEMPERATURE_SOURCES", "estimate_column", "estimate_conditions", "estimate_params",
-           "friction_tables", "load_estimates", "model_comparison", "spectra_params", "study_layout"]
+           "estimate_all_models", "friction_tables", "load_estimates", "model_comparison", "spectra_params",
+           "study_layout"]
 
 TEMPERATURE_SOURCES = ("after", "before", "ambient")
 _RTOL = 1e-9
@@ -116,6 +117,14 @@ def _trend_cells(trend: pd.DataFrame, displacements) -> dict:
     return out
 
 
+def _estimate(estimates: Mapping, key):
+    try:
+        return estimates[key]
+    except KeyError:
+        raise ValueError(f"no estimate for {key[0]} at {key[1]:g} mm, {key[2]:g} m/min and {key[3]:g} mm "
+                         "resolution") from None
+
+
 def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, column: str) -> dict:
     """Tables 6-9 from the estimates and experiments.
 
@@ -152,7 +161,7 @@ def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, co
         native = float(study["native_mm"][surface])
         d_res = study["resolution_displacement_mm"]
         d_res = float(d_res[surface]) if isinstance(d_res, Mapping) else float(d_res)
-        est = {(d, v): estimates[(surface, d, v, native)] for d in displacements for v in speeds}
+        est = {(d, v): _estimate(estimates, (surface, d, v, native)) for d in displacements for v in speeds}
         exp = _experiment_cells(positions, displacements, speeds)
         trends = _trend_cells(trend, displacements)
         t_disp = ftab.table6_or_8(est, exp, trends, displacements, speeds, reference=reference,
@@ -162,7 +171,7 @@ def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, co
         if d_res not in displacements:
             continue
         resolutions = [float(r) for r in study["resolutions_mm"][surface]]
-        by_res = {(r, v): estimates[(surface, d_res, v, r)] for r in resolutions for v in speeds}
+        by_res = {(r, v): _estimate(estimates, (surface, d_res, v, r)) for r in resolutions for v in speeds}
         grid = exp[(d_res, speeds[0])]["x_m"].to_numpy()
         if surface == "concrete":
             t_res = ftab.table7_or_9(by_res, ftab.TABLE7_REFERENCE, resolutions, speeds, positions_m=grid,
@@ -282,3 +291,71 @@ def study_layout(estimates: Mapping, resolution_displacement_mm=None) -> dict:
     else:
         layout["resolution_displacement_mm"] = {s: float(resolution_displacement_mm) for s in surfaces}
     return layout
+
+
+def estimate_all_models(spectra, record: Mapping, conditions: Mapping, estimate_config: Mapping,
+                        rubber_config: Mapping, speed_m_min: float) -> tuple[pd.DataFrame, dict, list]:
+    """Both estimators with both rubber models at one measured condition.
+
+    Returns
+    -------
+    frame : DataFrame
+        ``x_m``, ``mu_<estimator>_<rubber>``, ``z_p_<rubber>_m``,
+        ``rms_top_m``, ``window_valid_fraction``.
+    models : dict
+        Per rubber: NaN reasons, flat and total windows, the WLF record and
+        the rubber parameters.
+    warnings : list of str
+        Warnings raised (e.g. WLF below Tg), prefixed with the rubber.
+    """
+    import warnings as _warnings
+
+    from roadtex.friction.estimate import estimate_from_spectra
+    from roadtex.friction.rubber_fit import RUBBER_MODELS, rubber_for_speed
+
+    frame, models, messages = None, {}, []
+    for model in RUBBER_MODELS:
+        name, rubber_params = rubber_for_speed(record, model, speed_m_min)
+        params = estimate_params(spectra, estimate_config, rubber_config, name, rubber_params)
+        with _warnings.catch_warnings(record=True) as caught:
+            _warnings.simplefilter("always")
+            est = estimate_from_spectra(spectra, conditions["speed_m_s"], conditions["sigma0_Pa"],
+                                        conditions["temperature_C"], None, params)
+        messages += [f"{model}: {c.message}" for c in caught]
+        renamed = est.rename(columns={"mu_klueppel": f"mu_klueppel_{model}", "mu_persson": f"mu_persson_{model}",
+                                      "z_p_m": f"z_p_{model}_m"})
+        frame = renamed if frame is None else frame.merge(
+            renamed[["x_m", f"mu_klueppel_{model}", f"mu_persson_{model}", f"z_p_{model}_m"]], on="x_m")
+        models[model] = {k: est.attrs[k] for k in ("nan_reasons", "flat_windows", "n_windows", "wlf",
+                                                   "modulus_evaluations")}
+        models[model]["rubber_params"] = rubber_params
+    return frame, models, messages
+
+
+MODELS_TITLE = "Friction estimators and rubber models: Eq. 22 error over the speeds"
+MODELS_NOTE = ("Mean, min and max over the speeds of the Table 6/8 estimation error of each estimate column "
+               "(mu_<estimator>_<rubber>) at the scan's own resolution; the experimental column is the "
+               "experiment's error against the same reference.")
+CONDITIONS_TITLE = "Friction estimates: measured conditions and mean mu"
+CONDITIONS_NOTE = ("fz_N is the mean normal force in steady sliding over the repeats, sigma0_Pa = fz_N / "
+                   "contact_area_m2 (imprint), temperature_C the block's mean in the thermal frame after the run "
+                   "(config friction.temperature_source); log10_aT the WLF shift from the rubber's reference "
+                   "temperature.")
+
+
+def study_tables(estimates: Mapping, experiments: Mapping, tables_config: Mapping, names) -> dict:
+    """Tables 6-9 named in ``names`` and the model comparison: ``name -> (DataFrame, title, notes)``.
+
+    Raises ValueError naming a table that cannot be built (its displacement has no runs).
+    """
+    layout = study_layout(estimates, tables_config["resolution_displacement_mm"])
+    column = estimate_column(tables_config["estimator"], tables_config["rubber_model"])
+    built = friction_tables(estimates, experiments, layout, column)
+    missing = [n for n in names if n not in built]
+    if missing:
+        raise ValueError(f"tables {missing} could not be built: their displacement "
+                         f"{layout['resolution_displacement_mm']} mm has no drag runs")
+    out = {n: (built[n][0], built[n][1], f"Estimator column {column} (config friction.tables).") for n in names}
+    columns = sorted(c for c in next(iter(estimates.values())).columns if c.startswith("mu_"))
+    out["friction_models"] = (model_comparison(estimates, experiments, layout, columns), MODELS_TITLE, MODELS_NOTE)
+    return out

@@ -19,7 +19,7 @@ import pandas as pd  # noqa: E402
 
 from roadtex.friction.rubber import Prony, Zener, loop_damping_N_s_m  # noqa: E402
 
-__all__ = ["contact_area_figure", "resolution_figure", "rubber_figure", "temperature_rise_figure",
+__all__ = ["contact_area_figure", "friction_figures", "resolution_figure", "rubber_figure", "temperature_rise_figure",
            "thermal_calibration_figure", "traces_figure"]
 
 DPI = 120
@@ -188,3 +188,43 @@ def traces_figure(surface: str, positions: pd.DataFrame, trend: pd.DataFrame, es
         ax.set_ylim(np.nanmin(profile_z_m) * 1.1e3, np.nanmax(profile_z_m) * 1.1e3)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def friction_figures(inputs, outputs: Mapping, surfaces, tables_config: Mapping) -> list[Path]:
+    """Every figure of the stage from its artefact files (rule ``plot_friction``).
+
+    ``inputs`` has the rule's named inputs (``points``, ``fit``, ``temperatures``,
+    ``damping``, ``rubber``, ``areas``, ``scans``, ``positions``, ``trends``,
+    ``estimates``, ``tables``); ``outputs`` maps figure stems to paths.
+    """
+    import json
+
+    from roadtex.friction.scan import read_scan
+    from roadtex.friction.study import estimate_column, load_estimates
+
+    written = [thermal_calibration_figure(pd.read_csv(inputs.points), json.loads(Path(inputs.fit).read_text()),
+                                          outputs["thermal_calibration"]),
+               temperature_rise_figure(pd.read_csv(inputs.temperatures), outputs["temperature_rise"])]
+    estimates, conditions = load_estimates(inputs.estimates)
+    metas = {Path(f).stem: json.loads(Path(f).read_text()) for f in inputs.estimates if str(f).endswith(".json")}
+    sp = next(iter(metas.values()))["spectra_params"]
+    # The Klueppel band of the study: 2 pi v / block length to 2 pi v / (lambda_min_steps * finest step).
+    dx = min(k[3] for k in estimates) * 1e-3
+    band = (2 * math.pi * conditions["speed_m_min"].min() / 60 / sp["block_length_m"],
+            2 * math.pi * conditions["speed_m_min"].max() / 60 / (sp["lambda_min_steps"] * dx))
+    written.append(rubber_figure(pd.read_csv(inputs.damping), json.loads(Path(inputs.rubber).read_text()), band,
+                                 outputs["rubber"]))
+    written.append(contact_area_figure(pd.read_csv(inputs.areas), sp["block_length_m"] * sp["block_width_m"],
+                                       outputs["contact_area"]))
+    written.append(resolution_figure({Path(t).stem: pd.read_csv(t) for t in inputs.tables
+                                      if "resolution" in Path(t).stem}, outputs["resolution"]))
+    column = estimate_column(tables_config["estimator"], tables_config["rubber_model"])
+    for s, scan_path, pos, tr in zip(surfaces, inputs.scans, inputs.positions, inputs.trends):
+        native = min(k[3] for k in estimates if k[0] == s)
+        est = {(k[1], k[2]): df for k, df in estimates.items() if k[0] == s and k[3] == native}
+        scan = read_scan(scan_path)
+        y = next(m for m in metas.values() if m["surface"] == s)["spectra_params"]["y_centre_m"]
+        j = int(np.clip(round((y - scan.y0_m) / scan.dy_m), 0, scan.shape[1] - 1))
+        written.append(traces_figure(s, pd.read_parquet(pos), pd.read_parquet(tr), est, column, scan.x_m,
+                                     scan.z_m[:, j], outputs[f"traces_{s}"]))
+    return written

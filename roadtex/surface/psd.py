@@ -46,7 +46,14 @@ Quirks of SurfaceTopography 1.25 met while verifying this:
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
+
+
+def _signal():
+    # Imported on first use: scipy.signal takes about a second to import, which every
+    # friction-estimate job (360 in the study) would pay without computing a spectrum.
+    from scipy import signal
+
+    return signal
 
 __all__ = ["profile_psd", "area_psd_radial", "DEFAULT_MAX_GAP_SAMPLES"]
 
@@ -278,7 +285,7 @@ def profile_psd(
     # One welch call per segment row (noverlap=0, nperseg = row length) gives
     # the properly scaled one-sided density of each segment; averaging rows
     # ourselves lets us skip NaN segments, which welch cannot do.
-    n_cpm, pxx = signal.welch(
+    n_cpm, pxx = _signal().welch(
         seg,
         fs=1.0 / dx,
         window=win,
@@ -294,8 +301,8 @@ def profile_psd(
     if detrend is False:
         seg_d = seg
     else:
-        seg_d = signal.detrend(seg, axis=-1, type=detrend)
-    w = signal.get_window(win, nperseg)
+        seg_d = _signal().detrend(seg, axis=-1, type=detrend)
+    w = _signal().get_window(win, nperseg)
     windowed_var = np.mean(np.sum((seg_d * w) ** 2, axis=-1) / np.sum(w**2))
 
     info = {
@@ -438,7 +445,7 @@ def area_psd_radial(
     h_rms2 = float(np.mean(resid[valid] ** 2))
 
     win = _window_name(window)
-    w2d = np.outer(signal.get_window(win, nx), signal.get_window(win, ny))
+    w2d = np.outer(_signal().get_window(win, nx), _signal().get_window(win, ny))
     taper = w2d * valid
     power_corr = np.mean(taper**2)
 

@@ -23,7 +23,9 @@ def _friction_plan():
                 "native": native,
                 "logs": [f"{CAMPAIGN_DIR}/{_mc.force_log_file(r)}" for r in runs],
                 "frames": [
-                    f"{CAMPAIGN_DIR}/{_mc.frame_file(r, f)}" for r in runs for f in _mc.FRAMES
+                    f"{CAMPAIGN_DIR}/{_mc.frame_file(r, f)}"
+                    for r in runs
+                    for f in _mc.FRAMES
                 ],
                 "displacements": sorted(
                     {_fmt_mm(r.displacement_m * 1e3) for r in runs}, key=float
@@ -34,7 +36,8 @@ def _friction_plan():
             f"{CAMPAIGN_DIR}/{_mc.hysteresis_file(v)}" for v in spec.rig.speeds_m_min
         ]
         plan["imprints"] = [
-            f"{CAMPAIGN_DIR}/{_mc.imprint_file(d)}" for d in spec.imprint_displacements_m
+            f"{CAMPAIGN_DIR}/{_mc.imprint_file(d)}"
+            for d in spec.imprint_displacements_m
         ]
         plan["calibration"] = [f"{CAMPAIGN_DIR}/{_mc.CALIBRATION_CSV}"]
         return plan
@@ -50,12 +53,16 @@ def _friction_plan():
             "native": _fmt_mm(scans[0].dx_mm),
             "logs": [str(m.path) for m in runs],
             "frames": [
-                str(f.path) for m in runs for f in _CAMPAIGN.thermal_frames(m.id).values()
+                str(f.path)
+                for m in runs
+                for f in _CAMPAIGN.thermal_frames(m.id).values()
             ],
             "displacements": sorted(
                 {_fmt_mm(m.metadata["displacement_mm"]) for m in runs}, key=float
             ),
-            "speeds": sorted({_fmt_mm(m.metadata["speed_m_min"]) for m in runs}, key=float),
+            "speeds": sorted(
+                {_fmt_mm(m.metadata["speed_m_min"]) for m in runs}, key=float
+            ),
         }
     plan["hysteresis"] = [str(m.path) for m in _CAMPAIGN.hysteresis_runs()]
     plan["imprints"] = [str(m.path) for m in _CAMPAIGN.imprints()]
@@ -71,7 +78,9 @@ FRICTION_SURFACES = sorted(FRICTION_PLAN["surfaces"])
 def _friction_check():
     if not FRICTION_SURFACES:
         return
-    missing = [k for k in ("hysteresis", "imprints", "calibration") if not FRICTION_PLAN[k]]
+    missing = [
+        k for k in ("hysteresis", "imprints", "calibration") if not FRICTION_PLAN[k]
+    ]
     if missing:
         raise WorkflowError(
             f"invalid campaign: {MANIFEST} has drag runs but no {', '.join(missing)} measurements; "
@@ -128,7 +137,13 @@ FRICTION_TABLES = [
 def friction_figures():
     if not FRICTION_SURFACES:
         return []
-    names = ["thermal_calibration", "temperature_rise", "rubber", "contact_area", "resolution"]
+    names = [
+        "thermal_calibration",
+        "temperature_rise",
+        "rubber",
+        "contact_area",
+        "resolution",
+    ]
     names += [f"traces_{s}" for s in FRICTION_SURFACES]
     return [f"results/figures/friction/{n}.png" for n in names]
 
@@ -136,7 +151,9 @@ def friction_figures():
 def friction_targets():
     if not FRICTION_SURFACES:
         return []
-    out = [f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")]
+    out = [
+        f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")
+    ]
     out += [
         f"results/tables/{t}.{ext}"
         for t in ("friction_models", "friction_conditions")
@@ -247,7 +264,11 @@ rule friction_temperatures:
     input:
         manifest=MANIFEST,
         fit="results/friction/thermal/calibration.json",
-        frames=[f for s in FRICTION_SURFACES for f in FRICTION_PLAN["surfaces"][s]["frames"]],
+        frames=[
+            f
+            for s in FRICTION_SURFACES
+            for f in FRICTION_PLAN["surfaces"][s]["frames"]
+        ],
     output:
         "results/friction/thermal/temperatures.csv",
     log:
@@ -298,9 +319,19 @@ rule friction_estimate:
 
 rule friction_tables:
     input:
-        estimates=[estimate_file(k, e) for k in friction_estimates() for e in ("parquet", "json")],
-        positions=expand("results/friction/experiment/{surface}/positions.parquet", surface=FRICTION_SURFACES),
-        trends=expand("results/friction/experiment/{surface}/trend.parquet", surface=FRICTION_SURFACES),
+        estimates=[
+            estimate_file(k, e)
+            for k in friction_estimates()
+            for e in ("parquet", "json")
+        ],
+        positions=expand(
+            "results/friction/experiment/{surface}/positions.parquet",
+            surface=FRICTION_SURFACES,
+        ),
+        trends=expand(
+            "results/friction/experiment/{surface}/trend.parquet",
+            surface=FRICTION_SURFACES,
+        ),
     output:
         [f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")],
         models_csv="results/tables/friction_models.csv",
@@ -325,10 +356,22 @@ rule plot_friction:
         damping="results/friction/rubber/damping.csv",
         rubber="results/friction/rubber/rubber.json",
         areas="results/friction/rubber/contact_area.csv",
-        scans=expand("results/friction/scans/{surface}/native.npz", surface=FRICTION_SURFACES),
-        positions=expand("results/friction/experiment/{surface}/positions.parquet", surface=FRICTION_SURFACES),
-        trends=expand("results/friction/experiment/{surface}/trend.parquet", surface=FRICTION_SURFACES),
-        estimates=[estimate_file(k, e) for k in friction_estimates() for e in ("parquet", "json")],
+        scans=expand(
+            "results/friction/scans/{surface}/native.npz", surface=FRICTION_SURFACES
+        ),
+        positions=expand(
+            "results/friction/experiment/{surface}/positions.parquet",
+            surface=FRICTION_SURFACES,
+        ),
+        trends=expand(
+            "results/friction/experiment/{surface}/trend.parquet",
+            surface=FRICTION_SURFACES,
+        ),
+        estimates=[
+            estimate_file(k, e)
+            for k in friction_estimates()
+            for e in ("parquet", "json")
+        ],
         tables=[f"results/tables/{t}.csv" for t in FRICTION_TABLES],
     output:
         friction_figures(),

@@ -525,6 +525,7 @@ properties:
         description: Steps each laser scan is resampled to (cubic spline) for the resolution study (Tables 7 and 9); the scan's own step is always kept. Each is its own job.
       scan:
         type: object
+        description: Processing of each laser scan before its spectra (roadtex/friction/scan.py).
         additionalProperties: false
         properties:
           fill_max_gap_points: {type: integer, minimum: 1, default: 5, description: "Dropout runs up to this many points are bridged before windowing (0.6 mm at 0.12 mm: below the shortest wavelengths the estimate uses)."}
@@ -562,12 +563,14 @@ properties:
       temperature_source: {enum: [after, before, ambient], default: after, description: "Rubber temperature of an estimate: the thermal frame after the run (the thesis's local surface temperature), before it, or the reference temperature."}
       experiment:
         type: object
+        description: mu = Fx / Fz of the force-table logs on positions along the drag line (roadtex/friction/experiment.py).
         additionalProperties: false
         properties:
           min_fz_N: {type: number, exclusiveMinimum: 0, default: 15.0, description: mu is undefined where the normal force is below this (about ten times the load cells' noise).}
           position_step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Position bins of mu along the drag line.}
       tables:
         type: object
+        description: What Tables 6-9 compare (roadtex/friction/study.py, roadtex/tables/friction_tables.py).
         additionalProperties: false
         properties:
           estimator: {enum: [klueppel, persson], default: klueppel, description: Estimator of Tables 6-9 (the thesis's is Heinrich/Klueppel).}
