@@ -103,9 +103,6 @@ campaign:
       repeats: 1
       sample_rate_Hz: 1000
       true_step_mm: 0.02
-      # 121 q nodes: at 81 the true paving texture's PSD under one footprint makes Persson's
-      # cumulative Simpson integral dip below zero (mu = NaN) at the 0.02 mm true step.
-      overrides: {persson: {n_q: 121, n_phi: 16}}
     rubber_rig: {speeds_m_min: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12], compression_mm: 2, amplitude_mm: 3, motion: triangular, n_cycles: 5, sample_rate_Hz: 500}
     imprints: {displacements_mm: [1, 2, 3], scale_line_length_mm: 50}
     thermal: {calibration_interval_s: 120, calibration_duration_s: 7200, water_start_C: 70, reference_accuracy_C: 2.0}

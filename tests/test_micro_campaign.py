@@ -102,7 +102,7 @@ def test_manifest_validates_and_lists_every_micro_file(generated, campaign):
     assert [m.metadata["surface"] for m in campaign.drag_runs()] == ["concrete"] * 2 + ["paving"] * 2
     assert [m.metadata["displacement_mm"] for m in campaign.drag_runs("paving")] == [3.0, 3.0]
     assert [m.metadata["speed_m_min"] for m in campaign.hysteresis_runs()] == [6.0, 12.0]
-    assert [m.metadata["displacement_mm"] for m in campaign.imprints()] == [2.0]
+    assert [m.metadata["displacement_mm"] for m in campaign.imprints()] == [2.0, 3.0]
     assert campaign.thermal_calibration().id == "thermal_calibration"
     for run in campaign.drag_runs():
         frames = campaign.thermal_frames(run.id)

@@ -173,11 +173,13 @@ def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, co
         resolutions = [float(r) for r in study["resolutions_mm"][surface]]
         by_res = {(r, v): _estimate(estimates, (surface, d_res, v, r)) for r in resolutions for v in speeds}
         grid = exp[(d_res, speeds[0])]["x_m"].to_numpy()
+        exp_res = {(v,): exp[(d_res, v)] for v in speeds}
         if surface == "concrete":
             t_res = ftab.table7_or_9(by_res, ftab.TABLE7_REFERENCE, resolutions, speeds, positions_m=grid,
-                                     estimator_column=column)
+                                     experiments=exp_res, estimator_column=column)
         else:
-            t_res = ftab.table7_or_9(by_res, trends[(d_res,)], resolutions, speeds, estimator_column=column)
+            t_res = ftab.table7_or_9(by_res, trends[(d_res,)], resolutions, speeds, experiments=exp_res,
+                                     estimator_column=column)
         out[f"table{n_res}_{surface}_resolution"] = (
             t_res, f"Table {n_res}: {surface}, Eq. 22 error of the estimation at {d_res:g} mm per scan resolution")
     return out

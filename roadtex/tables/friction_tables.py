@@ -305,7 +305,7 @@ def table6_or_8(estimates: Mapping, experiments: Mapping, trend: Mapping | None,
 
 
 def table7_or_9(estimates_by_resolution: Mapping, reference, resolutions_mm=THESIS_RESOLUTIONS_MM,
-                speeds_m_min=None, *, positions_m=None,
+                speeds_m_min=None, *, positions_m=None, experiments: Mapping | None = None,
                 estimator_column: str = DEFAULT_ESTIMATOR_COLUMN) -> pd.DataFrame:
     """Eq. 22 error of the estimation against a reference for each scan resolution and speed.
 
@@ -329,6 +329,12 @@ def table7_or_9(estimates_by_resolution: Mapping, reference, resolutions_mm=THES
     positions_m : array_like, optional
         Position grid for a constant reference (the experiments' grid, so the
         0.120 mm column reproduces the estimation column of Table 6/8).
+    experiments : mapping, optional
+        ``speed_m_min -> DataFrame`` (``x_m``, ``mu_experimental``) of the
+        displacement: positions where that speed's experiment is undefined are
+        left out, as in :func:`table6_or_8`, so the native column reproduces
+        the estimation column of Table 6/8 position for position (the thesis's
+        tables agree there).
     estimator_column : str, optional
 
     Returns
@@ -368,12 +374,17 @@ def table7_or_9(estimates_by_resolution: Mapping, reference, resolutions_mm=THES
     n_positions = {}
     for v in speeds:
         row = {VELOCITY_COLUMN: _velocity_value(v)}
+        defined = np.ones(grid.shape, dtype=bool)
+        if experiments is not None:
+            exp = _lookup(experiments, (v,), "experiment", f"{_fmt(v)} m/min")
+            x_exp, mu_exp = _curve(exp, EXPERIMENT_COLUMN, f"experiment at {_fmt(v)} m/min")
+            defined = np.isfinite(_on_grid(x_exp, mu_exp, grid))
         for r in resolutions:
             describe = f"resolution {r:.3f} mm at {_fmt(v)} m/min"
             est = _lookup(estimates_by_resolution, (r, v), "estimate", describe)
             x_est, mu_src = _curve(est, estimator_column, f"estimate of {describe}")
             mu = _on_grid(x_est, mu_src, grid)
-            use = np.isfinite(mu) & np.isfinite(ref)
+            use = np.isfinite(mu) & np.isfinite(ref) & defined
             if not use.any():
                 raise _no_common(describe, grid, x_est)
             row[resolution_column(r)] = _pct(ref, mu, use)
@@ -381,7 +392,8 @@ def table7_or_9(estimates_by_resolution: Mapping, reference, resolutions_mm=THES
         rows.append(row)
     out = pd.DataFrame(rows, columns=[VELOCITY_COLUMN] + [resolution_column(r) for r in resolutions])
     out.attrs.update(reference=ref_key, reference_text=_reference_text(ref_key), n_positions=n_positions,
-                     estimator_column=estimator_column, kind="resolution")
+                     estimator_column=estimator_column, kind="resolution",
+                     experiment_positions=experiments is not None)
     return out
 
 
@@ -392,13 +404,16 @@ def method_note(df: pd.DataFrame) -> str:
         raise ValueError("the table carries no method attrs: build it with table6_or_8 or table7_or_9")
     counts = list(attrs.get("n_positions", {}).values())
     span = f"{min(counts)}-{max(counts)}" if counts else "no"
+    where = ("the estimate, the reference and that speed's experiment are all"
+             if attrs.get("kind") == "displacement" or attrs.get("experiment_positions") else
+             "the estimate and the reference are both")
     compared = ("the estimation (" + attrs["estimator_column"] + ") and the experiment"
                 if attrs.get("kind") == "displacement" else "the estimation (" + attrs["estimator_column"] + ")")
     return (
         "Percentage error by the thesis's Eq. 22, sqrt(sum (mu_ref - mu)^2 / sum mu_ref^2) x 100, of "
         f"{compared} against {attrs['reference_text']}, as in the thesis: every run is compared with a "
         "reference common to all speeds, not with its own experiment. Sums run over the 1 mm positions "
-        "along the drag line (block centre, CNC frame) where all compared curves are finite; estimates "
+        f"along the drag line (block centre, CNC frame) where {where} finite; estimates "
         "(window centres) are interpolated linearly onto those positions. "
         f"Positions per cell: {span}."
     )

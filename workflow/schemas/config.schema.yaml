@@ -281,7 +281,7 @@ properties:
                 description: >
                   Other parameters of the measured world's drag tests, by their DragTestSpec
                   names in roadtex/site/instruments/force_table.py (SI units, e.g.
-                  persson: {n_q: 121, n_phi: 16}); a parameter that has its own key above is refused here.
+                  persson: {n_q: 201, n_phi: 32}); a parameter that has its own key above is refused here.
           rubber_rig:
             type: object
             description: The hysteresis test of the tread block (roadtex/site/instruments/rubber_rig.py).
