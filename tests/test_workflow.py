@@ -124,8 +124,11 @@ def test_friction_artefacts(generated):
     np.testing.assert_allclose(cond["sigma0_Pa"], cond["fz_N"] / cond["contact_area_m2"], rtol=1e-5)
     # the block warms while sliding, so the after frame is above the room's 20 C
     assert (cond["temperature_C"] > 20).all()
-    for col in ("mu_klueppel_zener_mean", "mu_persson_prony_mean"):
-        assert ((cond[col] > 0) & (cond[col] < 20)).all()
+    mu_cols = [c for c in cond.columns if c.startswith("mu_")]
+    assert len(mu_cols) == 4 and np.isfinite(cond[mu_cols].to_numpy()).all() and (cond[mu_cols] > 0).all().all()
+    # a hysteresis-only model on the flat block stays near the bench's 0.2-0.3; on the 80 mm
+    # paving strip the joint's flanks dominate the Klueppel estimate (docs/friction.md)
+    assert (cond.loc[cond["surface"] == "concrete", mu_cols] < 3).all().all()
     rubber = json.loads((r / "friction" / "rubber" / "rubber.json").read_text())
     assert rubber["prony"]["rms_log_residual"] < 0.2
     est = pd.read_parquet(r / "friction" / "estimate" / "concrete" / "d2mm_v6mpm_0.12mm.parquet")

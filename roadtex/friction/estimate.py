@@ -36,19 +36,17 @@ positions (:func:`experimental_trend` bins the logs on a position grid).
 
 Timing
 ------
-One full estimate along the test suite's synthetic 250 mm x 40 mm scan at
-0.12 mm (219 windows of 32 mm x 20 mm, 267 x 167 points each; both
-estimators, default numerics, the default Prony compound) took 5.7 s best of
-three (5.7-10 s; about 26 ms per window) on a shared 2-CPU machine under a
-load of 2-3.5, measured with ``time.perf_counter`` around
-:func:`estimate_along_scan`; the same scan resampled to 0.24 mm took 5.8 s
-under the same load. Profile: the top-topography PSD about 43 % (the FFT of a
-167-point axis, a prime, is slow), Klueppel 36 % (two thirds of it the
-96 Gauss-Legendre nodes :mod:`roadtex.friction.hysteresis` recomputes on every
-call: caching them there would cut the estimate by about a quarter), Persson 8 %, levelling and the top-topography rms here 6-11 %. Per-call
-constants are computed once, not per window: the WLF-shifted modulus on each
-frequency grid (:class:`_MemoModulus`, 3 evaluations per call instead of 3 per
-window) and the plane fit's pseudo-inverse (:class:`_PlaneRemover`).
+The work is split in two: :func:`window_spectra` (everything of a window that
+does not depend on speed, load, temperature or rubber: the top PSD, the
+profile PSD on the Klueppel nodes, the GW summit statistics) and
+:func:`estimate_from_spectra` (the estimators at one condition). On the
+study's concrete scan (2084 x 334 points at 0.12 mm, 219 windows of 32 mm x
+20 mm) the spectra took 1.5 s and one estimate with both estimators 0.14 s,
+best of three on a quiet 2-CPU machine (``bench/friction_bench.py``,
+docs/performance.md); the whole estimate took 5.5 s before the split.
+Per-call constants are computed once, not per window: the WLF-shifted
+modulus on each frequency grid (:class:`_MemoModulus`) and the plane fit's
+pseudo-inverse (:class:`_PlaneRemover`).
 """
 
 from __future__ import annotations
