@@ -199,7 +199,7 @@ friction:
     persson_gamma: 1.0
     n_q: 201
     n_phi: 32
-  rubber: {E_glassy_Pa: 1.0e+10, E_rubbery_Pa: 1.0e+7, prony_decades: 6.0, prony_branches: 13, poisson_ratio: 0.5, reference_temperature_C: 20.0}
+  rubber: {E_glassy_Pa: 1.0e+10, E_rubbery_Pa: 1.0e+7, prony_decades: 6.0, prony_decades_bounds: [2.0, 14.0], prony_branches_per_decade: 2.0, poisson_ratio: 0.5, reference_temperature_C: 20.0}
   temperature_source: after
   experiment: {min_fz_N: 15.0, position_step_mm: 1.0}
   tables: {estimator: klueppel, rubber_model: zener, resolution_displacement_mm: null}

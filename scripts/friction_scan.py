@@ -10,7 +10,8 @@ from roadtex.logs import log_to
 with log_to(snakemake.log[0]) as log:
     campaign = load_campaign(Path(snakemake.input.manifest).parent, check_files=False)
     m = campaign.micro_scans(snakemake.wildcards.surface)[0]
-    raw = read_scan(m.path, expected_step_m=float(m.dx_mm) * 1e-3)
+    dy_mm = m.dy_mm if m.dy_mm is not None else m.dx_mm
+    raw = read_scan(m.path, expected_step_m=(float(m.dx_mm) * 1e-3, float(dy_mm) * 1e-3))
     levelled, slope_x, slope_y = level(raw)
     filled, filled_fraction = fill_holes(levelled, int(snakemake.params.scan["fill_max_gap_points"]))
     record = {"measurement": m.id, "source": str(m.path), "shape": list(raw.shape), "dx_m": raw.dx_m,

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from roadtex.campaign.manifest import load_campaign
-from roadtex.friction.campaign_inputs import block_and_line
+from roadtex.friction.campaign_inputs import block_and_line, check_drag_line
 from roadtex.friction.estimate import window_spectra
 from roadtex.friction.scan import read_scan, top_psd_table
 from roadtex.friction.study import spectra_params
@@ -12,8 +12,11 @@ from roadtex.logs import log_to
 with log_to(snakemake.log[0]) as log:
     campaign = load_campaign(Path(snakemake.input.manifest).parent, check_files=False)
     geometry = block_and_line(campaign, snakemake.wildcards.surface)
-    params = spectra_params(snakemake.params.estimate, snakemake.params.fill_max_gap_points, geometry)
+    # Dropouts were bridged once, at the scan's own step (friction_scan): a gap limit in points
+    # applied again here would bridge longer gaps on coarser scans.
+    params = spectra_params(snakemake.params.estimate, None, geometry)
     scan = read_scan(snakemake.input.scan)
+    check_drag_line(campaign, snakemake.wildcards.surface, scan, geometry)
     spectra = window_spectra(scan, params)
     counts = {int(s): int((spectra.status == s).sum()) for s in set(spectra.status.tolist())}
     log.info("%d windows of %.0f x %.0f mm at %.4g mm; status counts %s", len(spectra),

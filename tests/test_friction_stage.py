@@ -354,6 +354,7 @@ def test_rig_damping_is_the_library_closed_form():
 
 TRUE_LOG10_TAU_MIN_S = -7.3
 TRUE_FRICTION_N = 150.0
+TRUE_DECADES = 9.0
 FIT_SPEEDS_M_MIN = np.arange(1.0, 13.0)
 
 
@@ -361,7 +362,7 @@ def damping_frame(c_N_s_m, speeds_m_min=FIT_SPEEDS_M_MIN):
     v = speeds_m_min * M_MIN
     eta = c_N_s_m * (THICKNESS_M - COMPRESSION_M) / AREA_M2
     return pd.DataFrame({"speed_m_min": speeds_m_min, "speed_m_s": v, "damping_N_s_per_m": c_N_s_m,
-                         "viscosity_Pa_s": eta, "tau_zener_s": eta / THESIS_E_M_PA,
+                         "viscosity_Pa_s": eta, "tau_zener_s": 3 * eta / (THESIS_E_M_PA - 1e7),
                          "fz_mean_N": 400.0, "n_cycles": 5}, columns=list(rubber_fit.DAMPING_COLUMNS))
 
 
@@ -371,7 +372,7 @@ FIT_PARAMS = RubberFitParams()
 def true_damping(params=FIT_PARAMS):
     sf = shear_factor_m(AREA_M2, THICKNESS_M, COMPRESSION_M, params.poisson_ratio)
     v = FIT_SPEEDS_M_MIN * M_MIN
-    visc = loop_damping_N_s_m(params.prony(TRUE_LOG10_TAU_MIN_S), sf, AMPLITUDE_M, v, "triangular")
+    visc = loop_damping_N_s_m(params.prony(TRUE_LOG10_TAU_MIN_S, TRUE_DECADES), sf, AMPLITUDE_M, v, "triangular")
     return visc + TRUE_FRICTION_N / v, visc
 
 
@@ -390,11 +391,14 @@ def test_fit_rubber_recovers_known_parameters(fitted):
     assert np.all(visc > 0.1 * total) and np.all(TRUE_FRICTION_N / (FIT_SPEEDS_M_MIN * M_MIN) > 0.01 * total)
     p = fitted["prony"]
     assert p["log10_tau_min_s"] == pytest.approx(TRUE_LOG10_TAU_MIN_S, rel=0.01)
+    assert p["decades"] == pytest.approx(TRUE_DECADES, rel=0.01)
     assert p["friction_force_N"] == pytest.approx(TRUE_FRICTION_N, rel=0.01)
+    assert p["at_bounds"] == []
     assert p["rms_log_residual"] < 1e-6
     np.testing.assert_allclose(p["loop_damping_N_s_per_m"], total, rtol=1e-5)
     np.testing.assert_allclose(p["viscoelastic_damping_N_s_per_m"], visc, rtol=1e-4)
-    assert p["config"]["tau_max_s"] / p["config"]["tau_min_s"] == pytest.approx(1e6, rel=1e-9)
+    assert p["config"]["tau_max_s"] / p["config"]["tau_min_s"] == pytest.approx(10 ** p["decades"], rel=1e-9)
+    np.testing.assert_allclose(p["viscoelastic_share"], visc / total, rtol=1e-4)
     assert fitted["test"]["shear_factor_m"] == pytest.approx(AREA_M2 / (8e-3 * 3.0))
 
 
@@ -402,7 +406,8 @@ def test_fit_rubber_with_noise_is_within_its_standard_errors():
     rng = np.random.default_rng(11)
     total, _ = true_damping()
     p = _fit(damping_frame(total * (1 + 0.02 * rng.standard_normal(total.size))))["prony"]
-    for name, truth in (("log10_tau_min_s", TRUE_LOG10_TAU_MIN_S), ("friction_force_N", TRUE_FRICTION_N)):
+    for name, truth in (("log10_tau_min_s", TRUE_LOG10_TAU_MIN_S), ("decades", TRUE_DECADES),
+                        ("friction_force_N", TRUE_FRICTION_N)):
         se = p[f"{name}_se"]
         assert math.isfinite(se) and se > 0, name
         assert abs(p[name] - truth) <= 4 * se, (name, p[name], truth, se)
@@ -421,6 +426,18 @@ def loop_log(speed_m_min, k_N_m, c_N_s_m, fz_N=400.0, cycles=3.25, rate_Hz=2000.
                          "fz_N": fz_N + 0.5 * np.sin(t)})
 
 
+def test_zener_element_reproduces_each_loop(fitted):
+    # tau = 2 (1 + nu) eta / (E_m - E_e): the element's own loop gives that speed's damping back
+    total, _ = true_damping()
+    np.testing.assert_allclose(fitted["zener"]["loop_damping_N_s_per_m"], total, rtol=1e-6)
+
+
+def test_fit_rubber_standard_errors_need_more_speeds_than_parameters():
+    total, _ = true_damping()
+    p = _fit(damping_frame(total[:3], FIT_SPEEDS_M_MIN[:3]))["prony"]
+    assert all(math.isnan(p[f"{k}_se"]) for k in ("log10_tau_min_s", "decades", "friction_force_N"))
+
+
 def test_damping_table_of_a_spring_and_dashpot():
     k, c = 2e5, 2.5e3
     logs = [(loop_log(6.0, k, c), 6.0), (loop_log(2.0, k, c), 2.0)]
@@ -432,7 +449,8 @@ def test_damping_table_of_a_spring_and_dashpot():
     eta = table["damping_N_s_per_m"] * (THICKNESS_M - COMPRESSION_M) / AREA_M2
     np.testing.assert_allclose(table["viscosity_Pa_s"], eta, rtol=1e-12)
     np.testing.assert_allclose(table["viscosity_Pa_s"], c * 8e-3 / AREA_M2, rtol=0.01)
-    np.testing.assert_allclose(table["tau_zener_s"], table["viscosity_Pa_s"] / 1e10, rtol=1e-12)
+    # tensile (Trouton) viscosity 3 eta over the Maxwell arm's E_m - E_e
+    np.testing.assert_allclose(table["tau_zener_s"], 3 * table["viscosity_Pa_s"] / (1e10 - 1e7), rtol=1e-12)
     np.testing.assert_allclose(table["fz_mean_N"], 400.0, atol=0.5)
     assert np.all(table["n_cycles"] >= 2)
     with pytest.raises(ValueError, match="one speed"):
@@ -460,7 +478,7 @@ def test_rubber_for_speed(fitted):
     assert p["E_inf_Pa"] == fitted["prony"]["E_inf_Pa"]
     assert p["E_k_Pa"] == fitted["prony"]["E_k_Pa"] and p["tau_k_s"] == fitted["prony"]["tau_k_s"]
     built = Prony.from_config(p)
-    expected = RubberFitParams().prony(fitted["prony"]["log10_tau_min_s"])
+    expected = RubberFitParams().prony(fitted["prony"]["log10_tau_min_s"], fitted["prony"]["decades"])
     assert built == expected
     assert est.EstimateParams(rubber_model="prony", rubber_params=p).build_rubber() == built
 
@@ -655,10 +673,10 @@ def test_estimate_conditions():
     assert c["speed_m_s"] == pytest.approx(0.1) and sorted(c["runs"]) == ["r1", "r2"]
     before = study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "before")
     assert before["temperature_C"] == pytest.approx(22.0) and before["sigma0_Pa"] == pytest.approx(2.1e5)
-    ambient = study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "ambient", ambient_C=18.5)
-    assert ambient["temperature_C"] == 18.5
-    with pytest.raises(ValueError, match="ambient"):
-        study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "ambient")
+    ref = study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "reference", reference_C=18.5)
+    assert ref["temperature_C"] == 18.5
+    with pytest.raises(ValueError, match="reference"):
+        study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "reference")
     with pytest.raises(ValueError, match="temperature_source"):
         study.estimate_conditions(runs, temperatures, areas, "concrete", 2.0, 6.0, "during")
     with pytest.raises(ValueError, match="no drag run"):
@@ -701,7 +719,7 @@ def test_friction_tables_known_errors():
     experiments = {"concrete": study_experiments((1.0, 2.0, 3.0), 0.8, 0.8),
                    "paving": study_experiments((2.0, 3.0), 0.8, 0.8)}
     layout = study.study_layout(estimates)
-    assert layout["speeds_m_min"] == list(STUDY_SPEEDS_M_MIN)
+    assert layout["speeds_m_min"] == {s: list(STUDY_SPEEDS_M_MIN) for s in ("concrete", "paving")}
     assert layout["displacements_mm"] == {"concrete": [1.0, 2.0, 3.0], "paving": [2.0, 3.0]}
     assert layout["native_mm"] == {"concrete": 0.12, "paving": 0.12}
     assert layout["resolution_displacement_mm"] == {"concrete": 3.0, "paving": 3.0}
@@ -744,3 +762,35 @@ def test_friction_tables_known_errors():
     t7w = study.friction_tables(worse, experiments, layout, COLUMN)["table7_concrete_resolution"][0]
     np.testing.assert_allclose(t7w["res_0.240mm_pct"], 30.0, rtol=1e-9)
     np.testing.assert_allclose(t7w["res_0.120mm_pct"], 10.0, rtol=1e-9)
+
+
+def test_scan_steps_are_checked_per_axis(tmp_path):
+    from roadtex.friction.scan import MicroScan, read_scan, write_scan
+
+    z = np.random.default_rng(3).normal(0, 1e-4, (60, 40))
+    path = tmp_path / "line_laser.npz"
+    write_scan(path, MicroScan(z, 0.12e-3, 0.2e-3, 0.0, 0.0), {"step": "test"})
+    scan = read_scan(path, expected_step_m=(0.12e-3, 0.2e-3))
+    assert (scan.dx_m, scan.dy_m) == (0.12e-3, 0.2e-3)
+    assert scan.meta["processing"] == [{"step": "test"}]
+    with pytest.raises(InputError, match="dy_m"):
+        read_scan(path, expected_step_m=0.12e-3)
+    with pytest.raises(ValueError, match="expected_step_m"):
+        read_scan(path, expected_step_m=(0.12e-3, -1.0))
+
+
+def test_drag_line_must_lie_on_the_scan(tmp_path):
+    from types import SimpleNamespace
+
+    from roadtex.friction.campaign_inputs import check_drag_line
+    from roadtex.friction.scan import MicroScan
+
+    scan = MicroScan(np.zeros((501, 201)), 0.2e-3, 0.2e-3, 1.0, -0.02)  # x 1.0-1.1 m, y -0.02-0.02 m
+    campaign = SimpleNamespace(manifest_path=tmp_path / "campaign.yaml")
+    line = {"run": "drag_x", "block_length_m": 0.032, "block_width_m": 0.02, "x_start_m": 1.016,
+            "x_end_m": 1.084, "y_m": 0.0}
+    check_drag_line(campaign, "paving", scan, line)
+    with pytest.raises(InputError, match="drag_x.metadata.drag_line"):
+        check_drag_line(campaign, "paving", scan, {**line, "x_start_m": 0.016, "x_end_m": 0.084})
+    with pytest.raises(InputError, match="drag_line.y_m"):
+        check_drag_line(campaign, "paving", scan, {**line, "y_m": 0.015})

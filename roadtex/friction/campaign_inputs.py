@@ -17,9 +17,10 @@ import pandas as pd
 from roadtex.errors import InputError
 from roadtex.friction import force_table, imprint, rubber, thermal
 from roadtex.friction.experiment import DragLog
+from roadtex.friction.scan import DRAG_STEP_M
 
-__all__ = ["AREA_COLUMNS", "TEMPERATURE_COLUMNS", "block_and_line", "calibration_series", "contact_areas",
-           "drag_logs", "hysteresis_logs", "hysteresis_test", "run_temperatures"]
+__all__ = ["AREA_COLUMNS", "TEMPERATURE_COLUMNS", "block_and_line", "calibration_series", "check_drag_line",
+           "contact_areas", "drag_logs", "hysteresis_logs", "hysteresis_test", "run_temperatures"]
 
 AREA_COLUMNS = ("measurement", "displacement_mm", "contact_area_m2", "scale_m_per_px")
 TEMPERATURE_COLUMNS = ("run", "surface", "displacement_mm", "speed_m_min", "repeat", "T_before_C", "T_after_C",
@@ -63,7 +64,7 @@ def block_and_line(campaign, surface: str) -> dict:
              "x_end_m": float(md["drag_line"]["x_end_m"]), "y_m": float(md["drag_line"]["y_m"]),
              "ambient_C": md.get("ambient_C")}
         if first is None:
-            first = g
+            first = dict(g, run=m.id)
             continue
         for k, v in g.items():
             if k != "ambient_C" and abs(v - first[k]) > _GEOMETRY_TOL_M:
@@ -150,3 +151,29 @@ def run_temperatures(campaign, fit: thermal.CalibrationFit) -> pd.DataFrame:
         row["rise_K"] = row["T_after_C"] - row["T_before_C"]
         rows.append(row)
     return pd.DataFrame(rows, columns=list(TEMPERATURE_COLUMNS))
+
+
+def check_drag_line(campaign, surface: str, scan, geometry: dict) -> None:
+    """The block's path along the drag line must lie on the scan (same frame), else InputError.
+
+    Estimates sit at window centres in the scan's frame and experiments at CNC
+    positions on the drag line; a line outside the scan (a scan file without
+    its origin, a wrong ``y_m``) would silently leave nothing to compare.
+    """
+    half_l, half_w = 0.5 * geometry["block_length_m"], 0.5 * geometry["block_width_m"]
+    x_lo, x_hi = scan.x0_m + half_l, scan.x0_m + (scan.shape[0] - 1) * scan.dx_m - half_l
+    y_lo, y_hi = scan.y0_m + half_w, scan.y0_m + (scan.shape[1] - 1) * scan.dy_m - half_w
+    field = f"{geometry['run']}.metadata.drag_line"
+    # Slack of one drag step (or two scan steps): window centres snap to grid rows and a
+    # resampled grid ends up to a step short of the scanned length; the check is for a
+    # line in another frame, not for the last position.
+    slack_x = max(2.0 * scan.dx_m, DRAG_STEP_M)
+    if geometry["x_start_m"] < x_lo - slack_x or geometry["x_end_m"] > x_hi + slack_x:
+        raise InputError(campaign.manifest_path, field,
+                         f"the block centre runs {geometry['x_start_m']:.6g}..{geometry['x_end_m']:.6g} m, but the "
+                         f"{surface} scan only holds a {2 * half_l * 1e3:g} mm block centred in "
+                         f"{x_lo:.6g}..{x_hi:.6g} m (scan and drag line must share the section's frame)")
+    if not (y_lo - scan.dy_m <= geometry["y_m"] <= y_hi + scan.dy_m):
+        raise InputError(campaign.manifest_path, f"{field}.y_m",
+                         f"{geometry['y_m']:.6g} m puts the {2 * half_w * 1e3:g} mm wide block off the {surface} "
+                         f"scan, whose block centres span y {y_lo:.6g}..{y_hi:.6g} m")

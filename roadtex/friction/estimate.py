@@ -526,6 +526,8 @@ class WindowSpectra:
             meta = json.loads(str(arrays.pop("meta")))
         except json.JSONDecodeError as err:
             raise InputError(path, "meta", f"not JSON ({err})") from err
+        if not isinstance(meta, dict):
+            raise InputError(path, "meta", f"must be a JSON object, got {type(meta).__name__}")
         if meta.get("format") != SPECTRA_FORMAT or meta.get("version") != SPECTRA_FORMAT_VERSION:
             raise InputError(path, "meta.format", f"expected {SPECTRA_FORMAT} version {SPECTRA_FORMAT_VERSION}, "
                                                   f"got {meta.get('format')!r} version {meta.get('version')!r}")
@@ -538,6 +540,15 @@ class WindowSpectra:
                                              f"({n} windows, {m} PSD nodes, {k} Klueppel nodes)")
         if n == 0 or np.any(np.diff(arrays["x_m"]) <= 0):
             raise InputError(path, "x_m", "window centres must be a non-empty, strictly increasing array")
+        known = (WINDOW_OK, WINDOW_FLAT, WINDOW_TOO_FEW_POINTS, WINDOW_PSD_FAILED)
+        if not np.isin(arrays["status"], known).all():
+            raise InputError(path, "status", f"window status codes must be among {known}")
+        for key in ("dx_m", "dy_m"):
+            v = meta.get(key)
+            if not (_is_number(v) and v > 0):
+                raise InputError(path, f"meta.{key}", f"must be a positive number, got {v!r}")
+        if not isinstance(meta.get("params"), dict) or set(meta["params"]) != set(SPECTRA_FIELDS):
+            raise InputError(path, "meta.params", f"must hold exactly the spectra parameters {list(SPECTRA_FIELDS)}")
         return cls(dx_m=float(meta["dx_m"]), dy_m=float(meta["dy_m"]), params=dict(meta["params"]),
                    **{k: v for k, v in arrays.items()})
 

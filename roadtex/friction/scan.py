@@ -277,11 +277,13 @@ def _validate(scan: MicroScan, path: Path, expected_step_m, step_tolerance) -> N
         raise InputError(path, "z_m", "holds no valid height: every point is NaN (a dropout)")
     if expected_step_m is None:
         return
-    for name in ("dx_m", "dy_m"):
+    expected = (tuple(expected_step_m) if isinstance(expected_step_m, (tuple, list))
+                else (expected_step_m, expected_step_m))
+    for name, want in zip(("dx_m", "dy_m"), expected):
         step = getattr(scan, name)
-        if abs(step - expected_step_m) > step_tolerance * expected_step_m:
+        if want is not None and abs(step - want) > step_tolerance * want:
             raise InputError(path, name, f"grid step {step * 1e3:.6g} mm differs from the expected "
-                                         f"{expected_step_m * 1e3:.6g} mm by more than {step_tolerance:.3%}")
+                                         f"{want * 1e3:.6g} mm by more than {step_tolerance:.3%}")
 
 
 def read_scan(path, expected_step_m: float | None = None,
@@ -293,9 +295,10 @@ def read_scan(path, expected_step_m: float | None = None,
     path : path-like
         A ``roadtex_scan_npz`` file (``.npz``) or any file SurfaceTopography
         reads, recognised by extension (see the module docstring).
-    expected_step_m : float, optional
-        The step the manifest promises, in m; both grid steps must match it
-        within ``step_tolerance``. ``None`` skips the check.
+    expected_step_m : float or (float, float), optional
+        The step the manifest promises, in m: one value for both axes or
+        ``(dx, dy)`` (``None`` for an axis skips it); the grid steps must
+        match within ``step_tolerance``. ``None`` skips the check.
     step_tolerance : float, optional
         Relative tolerance of that check, default
         :data:`DEFAULT_STEP_TOLERANCE`.
@@ -315,8 +318,10 @@ def read_scan(path, expected_step_m: float | None = None,
         valid height at all.
     """
     path = Path(path)
-    if expected_step_m is not None and not (_is_real(expected_step_m) and expected_step_m > 0):
-        raise ValueError(f"expected_step_m must be a positive number, got {expected_step_m!r}")
+    steps = expected_step_m if isinstance(expected_step_m, (tuple, list)) else (expected_step_m,)
+    if expected_step_m is not None and not (
+            len(steps) in (1, 2) and all(v is None or (_is_real(v) and v > 0) for v in steps)):
+        raise ValueError(f"expected_step_m must be a positive number or a (dx, dy) pair, got {expected_step_m!r}")
     if not (_is_real(step_tolerance) and step_tolerance >= 0):
         raise ValueError(f"step_tolerance must be a number >= 0, got {step_tolerance!r}")
     if not path.exists():

@@ -9,8 +9,8 @@ conditions the bench measured for that displacement and speed
   sliding over the repeats, over the imprint area at that displacement;
 * rubber temperature: the thermal camera's block mean in the frame after the
   run (``temperature_source: after``, the thesis's "local surface
-  temperature"), averaged over the repeats; ``before`` or ``ambient`` for
-  sensitivity studies.
+  temperature"), averaged over the repeats; ``before``, or ``reference`` (the
+  master curve's own temperature: no WLF shift) for sensitivity studies.
 
 The tables compare the configured estimator and rubber model
 (``mu_<estimator>_<rubber>`` columns of the estimate files) with the
@@ -32,7 +32,7 @@ __all__ = ["ESTIMATE_RUBBER_KEYS", "TEMPERATURE_SOURCES", "estimate_column", "es
            "estimate_all_models", "friction_tables", "load_estimates", "model_comparison", "spectra_params",
            "study_layout"]
 
-TEMPERATURE_SOURCES = ("after", "before", "ambient")
+TEMPERATURE_SOURCES = ("after", "before", "reference")
 _RTOL = 1e-9
 
 
@@ -44,7 +44,7 @@ def _select(df: pd.DataFrame, displacement_mm: float, speed_m_min: float) -> pd.
 
 def estimate_conditions(runs: pd.DataFrame, temperatures: pd.DataFrame, areas: pd.DataFrame, surface: str,
                         displacement_mm: float, speed_m_min: float, temperature_source: str = "after",
-                        ambient_C: float | None = None) -> dict:
+                        reference_C: float | None = None) -> dict:
     """Speed, load, pressure and rubber temperature of one estimate (see the module notes).
 
     Parameters
@@ -58,9 +58,9 @@ def estimate_conditions(runs: pd.DataFrame, temperatures: pd.DataFrame, areas: p
         ``displacement_mm``, ``contact_area_m2`` (imprints).
     surface : str
     displacement_mm, speed_m_min : float
-    temperature_source : {"after", "before", "ambient"}
-    ambient_C : float, optional
-        Needed with ``"ambient"``.
+    temperature_source : {"after", "before", "reference"}
+    reference_C : float, optional
+        The rubber's reference temperature, needed with ``"reference"``.
 
     Raises
     ------
@@ -75,10 +75,10 @@ def estimate_conditions(runs: pd.DataFrame, temperatures: pd.DataFrame, areas: p
         raise ValueError(f"no drag run on {surface} at {displacement_mm:g} mm and {speed_m_min:g} m/min")
     fz = float(sel["fz_mean_N"].mean())
     area = contact_area_at(areas, displacement_mm)
-    if temperature_source == "ambient":
-        if ambient_C is None or not math.isfinite(ambient_C):
-            raise ValueError("temperature_source 'ambient' needs the ambient temperature")
-        temperature = float(ambient_C)
+    if temperature_source == "reference":
+        if reference_C is None or not math.isfinite(reference_C):
+            raise ValueError("temperature_source 'reference' needs the rubber's reference temperature")
+        temperature = float(reference_C)
     else:
         col = f"T_{temperature_source}_C"
         t = temperatures.set_index("run").reindex(sel["run"])[col]
@@ -137,7 +137,7 @@ def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, co
         ``surface -> (positions, trend)`` of
         :func:`roadtex.friction.experiment.surface_experiment`.
     study : mapping
-        ``speeds_m_min``, ``displacements_mm`` (``surface -> list``),
+        ``speeds_m_min`` (a list, or ``surface -> list``), ``displacements_mm`` (``surface -> list``),
         ``native_mm`` (``surface -> resolution``), ``resolutions_mm``
         (``surface -> list`` incl. native) and ``resolution_displacement_mm``.
     column : str
@@ -150,13 +150,14 @@ def friction_tables(estimates: Mapping, experiments: Mapping, study: Mapping, co
         study: ``table6_concrete_displacement``, ``table7_concrete_resolution``,
         ``table8_paving_displacement``, ``table9_paving_resolution``.
     """
-    speeds = [float(v) for v in study["speeds_m_min"]]
     out = {}
     for surface, (n_disp, n_res, reference) in {"concrete": (6, 7, ftab.TABLE6_REFERENCE),
                                                "paving": (8, 9, ftab.TABLE8_REFERENCE)}.items():
         if surface not in experiments:
             continue
         positions, trend = experiments[surface]
+        speeds = study["speeds_m_min"]
+        speeds = [float(v) for v in (speeds[surface] if isinstance(speeds, Mapping) else speeds)]
         displacements = [float(d) for d in study["displacements_mm"][surface]]
         native = float(study["native_mm"][surface])
         d_res = study["resolution_displacement_mm"]
@@ -285,7 +286,8 @@ def study_layout(estimates: Mapping, resolution_displacement_mm=None) -> dict:
     surfaces = sorted({k[0] for k in estimates})
     disp = {s: sorted({k[1] for k in estimates if k[0] == s}) for s in surfaces}
     res = {s: sorted({k[3] for k in estimates if k[0] == s}) for s in surfaces}
-    speeds = sorted({k[2] for k in estimates})
+    # Each surface's own speeds: the two blocks need not share them.
+    speeds = {s: sorted({k[2] for k in estimates if k[0] == s}) for s in surfaces}
     layout = {"speeds_m_min": speeds, "displacements_mm": disp, "resolutions_mm": res,
               "native_mm": {s: res[s][0] for s in surfaces}}
     if resolution_displacement_mm is None:

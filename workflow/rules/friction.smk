@@ -31,6 +31,10 @@ def _friction_plan():
                     {_fmt_mm(r.displacement_m * 1e3) for r in runs}, key=float
                 ),
                 "speeds": sorted({_fmt_mm(r.speed_m_min) for r in runs}, key=float),
+                "pairs": {
+                    (_fmt_mm(r.displacement_m * 1e3), _fmt_mm(r.speed_m_min))
+                    for r in runs
+                },
             }
         plan["hysteresis"] = [
             f"{CAMPAIGN_DIR}/{_mc.hysteresis_file(v)}" for v in spec.rig.speeds_m_min
@@ -63,6 +67,13 @@ def _friction_plan():
             "speeds": sorted(
                 {_fmt_mm(m.metadata["speed_m_min"]) for m in runs}, key=float
             ),
+            "pairs": {
+                (
+                    _fmt_mm(m.metadata["displacement_mm"]),
+                    _fmt_mm(m.metadata["speed_m_min"]),
+                )
+                for m in runs
+            },
         }
     plan["hysteresis"] = [str(m.path) for m in _CAMPAIGN.hysteresis_runs()]
     plan["imprints"] = [str(m.path) for m in _CAMPAIGN.imprints()]
@@ -78,6 +89,19 @@ FRICTION_SURFACES = sorted(FRICTION_PLAN["surfaces"])
 def _friction_check():
     if not FRICTION_SURFACES:
         return
+    for s, p in FRICTION_PLAN["surfaces"].items():
+        # Tables 6-9 need every displacement at every speed of a surface.
+        missing = sorted(
+            (d, v)
+            for d in p["displacements"]
+            for v in p["speeds"]
+            if (d, v) not in p["pairs"]
+        )
+        if missing:
+            raise WorkflowError(
+                f"invalid campaign: {MANIFEST}: surface {s} has no drag run at (displacement mm, speed m/min) "
+                f"{missing}; the friction tables need every displacement at every speed"
+            )
     missing = [
         k for k in ("hysteresis", "imprints", "calibration") if not FRICTION_PLAN[k]
     ]
@@ -93,10 +117,15 @@ _friction_check()
 
 
 def friction_resolutions(surface):
-    """Native scan step first, then every configured resampling (the native dropped)."""
+    """Native scan step first, then every configured coarser resampling.
+
+    Steps at or below the scan's own are dropped: upsampling adds no texture.
+    """
     native = FRICTION_PLAN["surfaces"][surface]["native"]
     return [native] + [
-        r for r in (_fmt_mm(x) for x in FRICTION["resolutions_mm"]) if r != native
+        r
+        for r in (_fmt_mm(x) for x in FRICTION["resolutions_mm"])
+        if float(r) > float(native) * (1 + 1e-9)
     ]
 
 
@@ -214,7 +243,6 @@ rule friction_spectra:
         "results/benchmarks/friction_spectra/{surface}_{res}mm.tsv"
     params:
         estimate=FRICTION["estimate"],
-        fill_max_gap_points=FRICTION["scan"]["fill_max_gap_points"],
     script:
         "../../scripts/friction_spectra.py"
 

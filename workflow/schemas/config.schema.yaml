@@ -556,11 +556,18 @@ properties:
         properties:
           E_glassy_Pa: {type: number, exclusiveMinimum: 0, default: 1.0e+10, description: "Glassy modulus E_m (thesis, after Persson: 10 GPa)."}
           E_rubbery_Pa: {type: number, exclusiveMinimum: 0, default: 1.0e+7, description: "Rubbery modulus E_e (thesis: 10 MPa)."}
-          prony_decades: {type: number, exclusiveMinimum: 0, default: 6.0, description: "Span of the broad Prony series' relaxation times; (E_glassy / E_rubbery)^2 = 6 decades gives tan delta near 1."}
-          prony_branches: {type: integer, minimum: 2, default: 13, description: Maxwell branches of the Prony series.}
+          prony_decades: {type: number, exclusiveMinimum: 0, default: 6.0, description: "Starting span of the broad Prony series' relaxation times ((E_glassy / E_rubbery)^2 = 6 decades gives tan delta near 1); the span is fitted within prony_decades_bounds."}
+          prony_decades_bounds:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [2.0, 14.0]
+            description: "Range of the fitted span, decades (with the thesis's moduli tan delta about 20 to 0.35)."
+          prony_branches_per_decade: {type: number, minimum: 1, default: 2.0, description: Maxwell branches per decade of the spectrum (two keep the ripple of tan delta small).}
           poisson_ratio: {type: number, minimum: 0, maximum: 0.5, default: 0.5, description: Rubber Poisson ratio in the sheared block of the hysteresis test.}
           reference_temperature_C: {type: number, default: 20.0, description: Temperature of the fitted master curve (the room of the hysteresis test).}
-      temperature_source: {enum: [after, before, ambient], default: after, description: "Rubber temperature of an estimate: the thermal frame after the run (the thesis's local surface temperature), before it, or the reference temperature."}
+      temperature_source: {enum: [after, before, reference], default: after, description: "Rubber temperature of an estimate: the thermal frame after the run (the thesis's local surface temperature), before it, or the rubber's reference temperature (no WLF shift)."}
       experiment:
         type: object
         description: mu = Fx / Fz of the force-table logs on positions along the drag line (roadtex/friction/experiment.py).
