@@ -1,0 +1,411 @@
+"""Named causes as small parametric extensions, fitted on training cases and judged on held-out ones.
+
+A *case* is one measured record with the model's prediction on a common,
+uniform axis (:class:`Case`). A *candidate* is a named physical cause with a
+predicted signature and a model extension of few parameters
+(:class:`Candidate`): fit it on the training cases, apply it to the held-out
+ones, and compare the Eq. 22 error before and after.
+
+Selection (:func:`diagnose`), after Kennedy and O'Hagan's discrepancy view
+with a named, parametric discrepancy (``../shared/notes/diagnosis.md``):
+
+1. every candidate is fitted on the training cases only;
+2. its gain on each held-out case is the Eq. 22 error before minus after;
+3. it passes when the mean gain is significant against the case-to-case
+   spread of the gains (one-sided paired test, ``z`` standard errors: the
+   spread between repeats and speeds is the noise floor) and exceeds
+   ``min_gain_pct``;
+4. a named cause must also beat the *baseline re-fit* of the model's own
+   parameters (:class:`LinearisedRefit`; mis-calibration is always a
+   candidate, and is accepted as the finding when it gains most);
+5. the best passing cause is accepted and applied to every case, and the
+   search repeats on the new residual until nothing passes.
+
+The engine knows nothing of vehicles or friction beyond what a case carries;
+stage-specific candidates and the construction of cases live with the
+stages.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from roadtex.diagnosis import signatures
+from roadtex.tables.percentage_error import percentage_error
+
+__all__ = ["Candidate", "Case", "Gain", "LinearisedRefit", "Recalibration", "SegmentScale", "TimeLag", "Verdict",
+           "diagnose", "heldout_errors"]
+
+#: Default significance of a held-out gain in standard errors of the mean gain
+#: (one-sided 99 %).
+DEFAULT_Z = 2.33
+#: Default smallest mean held-out gain worth a claim, percentage points of Eq. 22.
+DEFAULT_MIN_GAIN_PCT = 0.2
+
+
+@dataclasses.dataclass
+class Case:
+    """One measured record and the model's prediction on a common uniform axis.
+
+    Attributes
+    ----------
+    case_id : str
+    training : bool
+        Whether the case may be used to fit candidates.
+    step : float
+        Axis step (m of distance, or s, or m of scan position).
+    measured, predicted : ndarray
+        Same length; NaN where undefined.
+    time_step_s : float or None
+        Time per axis step (distance step over speed): candidates acting in
+        time (a sensor lag) need it.
+    labels : ndarray or None
+        Segment label per sample (localised candidates need it).
+    meta : dict
+        Free-form (speed, repeat...).
+    """
+
+    case_id: str
+    training: bool
+    step: float
+    measured: np.ndarray
+    predicted: np.ndarray
+    time_step_s: float | None = None
+    labels: np.ndarray | None = None
+    meta: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        self.measured = np.asarray(self.measured, dtype=np.float64)
+        self.predicted = np.asarray(self.predicted, dtype=np.float64)
+        if self.measured.shape != self.predicted.shape or self.measured.ndim != 1:
+            raise ValueError(f"case {self.case_id}: measured and predicted must be 1-D arrays of one length")
+        if self.labels is not None:
+            self.labels = np.asarray(self.labels)
+            if self.labels.shape != self.measured.shape:
+                raise ValueError(f"case {self.case_id}: labels must match the signals' length")
+
+    def with_prediction(self, predicted) -> Case:
+        return dataclasses.replace(self, predicted=np.asarray(predicted, dtype=np.float64))
+
+    def error_pct(self, predicted=None) -> float:
+        p = self.predicted if predicted is None else predicted
+        use = np.isfinite(self.measured) & np.isfinite(p)
+        return percentage_error(self.measured[use], p[use])
+
+
+class Candidate:
+    """A named cause: ``fit`` on training cases, ``apply`` to any case.
+
+    Subclasses set :attr:`name`, :attr:`signature` (what evidence names it) and
+    :attr:`region` (a segment label its effect is confined to, or None).
+    """
+
+    name = "candidate"
+    signature = ""
+    region: str | None = None
+    #: The baseline re-fit is scored like a candidate but is not a named cause.
+    is_baseline = False
+
+    def fit(self, cases: Sequence[Case]) -> dict:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def apply(self, case: Case, params: dict) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+def _pooled(cases, region=None):
+    m, p = [], []
+    for c in cases:
+        use = np.isfinite(c.measured) & np.isfinite(c.predicted)
+        if region is not None:
+            if c.labels is None:
+                continue
+            use &= c.labels == region
+        m.append(c.measured[use])
+        p.append(c.predicted[use])
+    if not m or sum(x.size for x in m) < 3:
+        raise ValueError("too few samples to fit")
+    return np.concatenate(m), np.concatenate(p)
+
+
+class Recalibration(Candidate):
+    """Baseline re-fit: a global gain and offset of the prediction (mis-calibration)."""
+
+    name = "baseline_refit"
+    signature = "residual proportional to the prediction everywhere, plus a constant"
+    is_baseline = True
+
+    def fit(self, cases):
+        m, p = _pooled(cases)
+        g = signatures.gain_and_offset(m, p)
+        return {"gain": g["gain"], "gain_se": g["gain_se"], "offset": g["offset"], "offset_se": g["offset_se"]}
+
+    def apply(self, case, params):
+        return params["gain"] * case.predicted + params["offset"]
+
+
+class LinearisedRefit(Candidate):
+    """Re-fit of the baseline model's own parameters, linearised (mis-calibration).
+
+    Each case carries, in ``meta["sensitivities"]``, the change of its
+    prediction when one model parameter is perturbed (a re-simulation with,
+    for example, the tyre's radial stiffness 10 % higher, minus the
+    prediction). The re-fit is ``predicted + sum_j a_j * sensitivity_j``
+    with the ``a_j`` fitted by least squares: a named cause must explain the
+    residual better than re-tuning the parameters the model already has.
+    """
+
+    name = "baseline_refit"
+    signature = "residual in the span of the model's parameter sensitivities"
+    is_baseline = True
+
+    def __init__(self, parameters: Sequence[str]):
+        self.parameters = list(parameters)
+        if not self.parameters:
+            raise ValueError("a linearised re-fit needs at least one parameter")
+
+    def _design(self, case):
+        try:
+            sens = case.meta["sensitivities"]
+            return np.column_stack([np.asarray(sens[p], dtype=np.float64) for p in self.parameters])
+        except KeyError as err:
+            raise ValueError(f"case {case.case_id} has no sensitivity {err}") from err
+
+    def fit(self, cases):
+        rows, rhs = [], []
+        for c in cases:
+            X = self._design(c)
+            use = np.isfinite(c.measured) & np.isfinite(c.predicted) & np.all(np.isfinite(X), axis=1)
+            rows.append(X[use])
+            rhs.append((c.measured - c.predicted)[use])
+        X, y = np.vstack(rows), np.concatenate(rhs)
+        a, *_ = np.linalg.lstsq(X, y, rcond=None)
+        resid = y - X @ a
+        s2 = float(resid @ resid) / max(y.size - len(a), 1)
+        cov = np.linalg.pinv(X.T @ X) * s2
+        return {**{p: float(v) for p, v in zip(self.parameters, a)},
+                **{f"{p}_se": float(math.sqrt(max(cov[i, i], 0.0))) for i, p in enumerate(self.parameters)}}
+
+    def apply(self, case, params):
+        return case.predicted + self._design(case) @ np.array([params[p] for p in self.parameters])
+
+
+class Gain(Candidate):
+    """A transducer channel reading ``gain`` times the load (calibration error of the sensor)."""
+
+    name = "sensor_gain"
+    signature = "residual proportional to the prediction, no offset, at every speed"
+
+    def fit(self, cases):
+        m, p = _pooled(cases)
+        g = float(np.dot(m, p) / np.dot(p, p))
+        resid = m - g * p
+        se = math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
+        return {"gain": g, "gain_se": se}
+
+    def apply(self, case, params):
+        return params["gain"] * case.predicted
+
+
+def _shift(y: np.ndarray, samples: float) -> np.ndarray:
+    """``y`` delayed by a (fractional) number of samples, linear interpolation, NaN outside.
+
+    A NaN sample spreads to its neighbours (``np.interp`` propagates it), so
+    no value is invented across a gap.
+    """
+    n = np.arange(y.size, dtype=np.float64)
+    return np.interp(n - samples, n, y, left=np.nan, right=np.nan)
+
+
+class TimeLag(Candidate):
+    """The measurement lags the load by a constant time (sensor filter or DAQ delay).
+
+    Constant in time at every speed, which tells it from a tyre relaxation
+    length (constant in distance).
+    """
+
+    name = "sensor_lag"
+    signature = "cross-correlation peak at a positive lag, the same in seconds at every speed"
+
+    def __init__(self, max_lag_s: float = 0.05):
+        self.max_lag_s = float(max_lag_s)
+
+    def fit(self, cases):
+        lags = []
+        for c in cases:
+            if c.time_step_s is None:
+                raise ValueError(f"case {c.case_id} has no time step: a time lag cannot be fitted")
+            r = signatures.lag_by_xcorr(c.measured, c.predicted, c.time_step_s, self.max_lag_s)
+            lags.append(r["lag"])
+        lags = np.asarray(lags)
+        se = float(lags.std(ddof=1) / math.sqrt(lags.size)) if lags.size > 1 else float("nan")
+        return {"lag_s": float(lags.mean()), "lag_s_se": se}
+
+    def apply(self, case, params):
+        return _shift(case.predicted, params["lag_s"] / case.time_step_s)
+
+
+class SegmentScale(Candidate):
+    """The prediction is off by a factor inside one segment (a friction change on the ramp plate)."""
+
+    signature = "residual confined to one segment, proportional to the prediction there, repeatable"
+
+    def __init__(self, region: str):
+        self.region = region
+        self.name = f"segment_scale[{region}]"
+
+    def fit(self, cases):
+        m, p = _pooled(cases, self.region)
+        g = float(np.dot(m, p) / np.dot(p, p))
+        resid = m - g * p
+        se = math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
+        return {"scale": g, "scale_se": se}
+
+    def apply(self, case, params):
+        out = case.predicted.copy()
+        if case.labels is not None:
+            inside = case.labels == self.region
+            out[inside] = params["scale"] * case.predicted[inside]
+        return out
+
+
+@dataclasses.dataclass
+class Verdict:
+    """A candidate's score in one round of :func:`diagnose`."""
+
+    name: str
+    params: dict
+    mean_gain_pct: float
+    gain_se_pct: float
+    error_before_pct: float
+    error_after_pct: float
+    region_error_before_pct: float | None
+    region_error_after_pct: float | None
+    passed: bool
+    reason: str
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def heldout_errors(cases: Sequence[Case], predictions: Sequence[np.ndarray], region: str | None = None) -> np.ndarray:
+    """Eq. 22 error of each case's prediction (optionally only inside ``region``), %."""
+    out = []
+    for c, p in zip(cases, predictions):
+        use = np.isfinite(c.measured) & np.isfinite(p)
+        if region is not None:
+            if c.labels is None:
+                out.append(np.nan)
+                continue
+            use &= c.labels == region
+        out.append(percentage_error(c.measured[use], p[use]) if use.sum() >= 3 else np.nan)
+    return np.asarray(out)
+
+
+def _score(cand: Candidate, train, held, z, min_gain_pct) -> Verdict:
+    try:
+        params = cand.fit(train)
+        after = [cand.apply(c, params) for c in held]
+    except ValueError as err:
+        return Verdict(cand.name, {}, float("nan"), float("nan"), float("nan"), float("nan"), None, None, False,
+                       f"not fitted: {err}")
+    before = heldout_errors(held, [c.predicted for c in held])
+    after_e = heldout_errors(held, after)
+    gains = before - after_e
+    ok = np.isfinite(gains)
+    if ok.sum() < 2:
+        return Verdict(cand.name, params, float("nan"), float("nan"), float(np.nanmean(before)),
+                       float(np.nanmean(after_e)), None, None, False, "fewer than two held-out cases to judge on")
+    mean = float(gains[ok].mean())
+    se = float(gains[ok].std(ddof=1) / math.sqrt(ok.sum()))
+    rb = ra = None
+    if cand.region is not None:
+        rb = float(np.nanmean(heldout_errors(held, [c.predicted for c in held], cand.region)))
+        ra = float(np.nanmean(heldout_errors(held, after, cand.region)))
+    passed = mean > min_gain_pct and mean > z * se
+    reason = (f"held-out gain {mean:.3g} +- {se:.2g} points" +
+              ("" if passed else f" (needs > {min_gain_pct:g} and > {z:g} standard errors)"))
+    return Verdict(cand.name, params, mean, se, float(np.nanmean(before)), float(np.nanmean(after_e)), rb, ra,
+                   passed, reason)
+
+
+def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: Candidate, *,
+             z: float = DEFAULT_Z, min_gain_pct: float = DEFAULT_MIN_GAIN_PCT, max_causes: int = 5) -> dict:
+    """Greedy search for named causes that gain on held-out cases (see the module notes).
+
+    Parameters
+    ----------
+    cases : sequence of Case
+        Training and held-out cases (at least two held out).
+    candidates : sequence of Candidate
+        Named causes; each accepted one is removed from later rounds.
+    z, min_gain_pct : float
+        Pass criteria of a held-out gain.
+    baseline : Candidate
+        The mis-calibration re-fit a named cause must beat
+        (:class:`LinearisedRefit` of the model's parameters, or
+        :class:`Recalibration`, which also absorbs a pure sensor gain).
+    max_causes : int
+
+    Returns
+    -------
+    dict
+        ``accepted`` (list of verdict dicts in acceptance order, each with its
+        round), ``rounds`` (every verdict of every round, baseline included),
+        ``error_before_pct`` and ``error_after_pct`` (held-out means) and
+        ``whiteness`` of the final held-out residuals (``white``,
+        ``fraction_outside`` of the worst case).
+    """
+    cases = list(cases)
+    if sum(not c.training for c in cases) < 2 or not any(c.training for c in cases):
+        raise ValueError("diagnose needs training cases and at least two held-out cases")
+    pool = list(candidates)
+    current = cases
+    accepted, rounds = [], []
+    start = float(np.nanmean(heldout_errors([c for c in cases if not c.training],
+                                            [c.predicted for c in cases if not c.training])))
+    baseline_used = False
+    for k in range(max_causes):
+        train = [c for c in current if c.training]
+        held = [c for c in current if not c.training]
+        base = _score(baseline, train, held, z, min_gain_pct)
+        if baseline_used:
+            base.passed, base.reason = False, "already applied"
+        verdicts = [_score(c, train, held, z, min_gain_pct) for c in pool]
+        round_record = [dict(base.as_dict(), round=k, baseline=True)]
+        best, best_cand = None, None
+        for cand, v in zip(pool, verdicts):
+            if v.passed and base.passed and not (v.mean_gain_pct > base.mean_gain_pct):
+                v.passed = False
+                v.reason += f"; does not beat the baseline re-fit ({base.mean_gain_pct:.3g} points)"
+            round_record.append(dict(v.as_dict(), round=k, baseline=False))
+            if v.passed and (best is None or v.mean_gain_pct > best.mean_gain_pct):
+                best, best_cand = v, cand
+        rounds += round_record
+        if base.passed and (best is None or base.mean_gain_pct >= best.mean_gain_pct):
+            # Re-tuning the model's own parameters explains the residual best: mis-calibration.
+            best, best_cand = base, baseline
+        if best is None:
+            break
+        accepted.append(dict(best.as_dict(), round=k, signature=best_cand.signature))
+        current = [c.with_prediction(best_cand.apply(c, best.params)) for c in current]
+        if best_cand is baseline:
+            baseline_used = True
+        else:
+            pool.remove(best_cand)
+    held = [c for c in current if not c.training]
+    end = float(np.nanmean(heldout_errors(held, [c.predicted for c in held])))
+    white = []
+    for c in held:
+        r = c.measured - c.predicted
+        try:
+            white.append(signatures.whiteness(r))
+        except ValueError:
+            continue
+    worst = max((w["fraction_outside"] for w in white), default=float("nan"))
+    return {"accepted": accepted, "rounds": rounds, "error_before_pct": start, "error_after_pct": end,
+            "whiteness": {"white": bool(white) and all(w["white"] for w in white), "fraction_outside": worst}}
