@@ -334,3 +334,44 @@ def test_manifest_rejects_wheel_on_section_not_in_wheels(tmp_path):
         load_campaign(root, check_files=False)
     assert err.value.field == "measurements[wft_trailer_block_1].metadata.wheel_on_section"
     assert str(root / "campaign.yaml") in str(err.value) and "middle" in str(err.value)
+
+
+def test_sensor_effects_act_on_the_log_only_as_configured():
+    from types import SimpleNamespace
+
+    from roadtex.site.instruments import trailer_runs as tr
+
+    t = np.arange(0, 1, 1 / 2000.0)
+    log = pd.DataFrame({"time_s": t, **{f"left_{c}": np.sin(2 * np.pi * 3 * t) * (i + 1)
+                                         for i, c in enumerate(("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m"))}})
+    world = SimpleNamespace(log_processors=[], tyre=None)
+    rng = np.random.default_rng(0)
+    tr.EFFECTS["wft_lag"](world, {"lag_s": 0.004, "channels": ["fz_N"]}, rng)
+    tr.EFFECTS["wft_crosstalk"](world, {"from": "fz_N", "to": "fx_N", "coefficient": 0.03}, rng)
+    out = log
+    for f in world.log_processors:
+        out = f(out)
+    k = 8  # 4 ms at 2 kHz
+    np.testing.assert_allclose(out["left_fz_N"].to_numpy()[k:], log["left_fz_N"].to_numpy()[:-k], atol=1e-12)
+    # the cross-talk leaks the logged (already delayed) Fz into Fx
+    np.testing.assert_allclose(out["left_fx_N"], log["left_fx_N"] + 0.03 * out["left_fz_N"], atol=1e-12)
+    np.testing.assert_array_equal(out["left_fy_N"], log["left_fy_N"])
+    with pytest.raises(ValueError, match="wft_crosstalk"):
+        tr.EFFECTS["wft_crosstalk"](world, {"from": "fz_N", "to": "fz_N", "coefficient": 0.03}, rng)
+    with pytest.raises(ValueError, match="wft_lag"):
+        tr.EFFECTS["wft_lag"](world, {"lag_s": -0.1}, rng)
+
+
+def test_tyre_calibration_effect_scales_the_physical_tyre():
+    from types import SimpleNamespace
+
+    from roadtex.site.instruments import trailer_runs as tr
+    from roadtex.vehicle.tyre import TyreParams
+
+    world = SimpleNamespace(log_processors=[], tyre=TyreParams())
+    rec = tr.EFFECTS["tyre_calibration"](world, {"stiffness_factor": 1.1}, np.random.default_rng(0))
+    assert world.tyre.vertical_stiffness_N_per_m == pytest.approx(1.1 * TyreParams().vertical_stiffness_N_per_m)
+    assert world.tyre.ring_damping_N_s_per_m == TyreParams().ring_damping_N_s_per_m
+    assert rec["factors"]["vertical_stiffness_N_per_m"] == 1.1
+    with pytest.raises(ValueError, match="tyre_calibration"):
+        tr.EFFECTS["tyre_calibration"](world, {"damping_factor": 10}, np.random.default_rng(0))

@@ -21,6 +21,7 @@ ever sees the logged files. Each effect is a function registered in
 from __future__ import annotations
 
 import dataclasses
+import math
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -143,7 +144,66 @@ def _effect_wft_gain(world: MeasuredWorld, params: dict, rng: np.random.Generato
     return {"wheel": wheel, "channel": channel, "gain": gain}
 
 
-EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain}
+def _wheel_channels(name: str, params: dict, key: str = "channels") -> tuple[str, list[str]]:
+    wheel = params.get("wheel", "left")
+    channels = params.get(key, list(WFT_CHANNELS))
+    channels = [channels] if isinstance(channels, str) else list(channels)
+    if wheel not in WHEELS or not channels or any(c not in WFT_CHANNELS for c in channels):
+        raise ValueError(f"effect {name}: wheel must be one of {WHEELS} and {key} among {WFT_CHANNELS}, "
+                         f"got {wheel!r}, {channels!r}")
+    return wheel, channels
+
+
+def _effect_wft_lag(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The transducer's channels lag the load by ``lag_s`` (signal conditioning or DAQ delay)."""
+    wheel, channels = _wheel_channels("wft_lag", params)
+    lag = float(params["lag_s"])
+    if not (math.isfinite(lag) and 0 <= lag < 1.0):
+        raise ValueError(f"effect wft_lag: lag_s must lie in [0, 1) s, got {lag!r}")
+
+    def delay(log: pd.DataFrame) -> pd.DataFrame:
+        out = log.copy()
+        t = out["time_s"].to_numpy()
+        for c in channels:
+            col = f"{wheel}_{c}"
+            # Before the first sample the transducer still shows the first load.
+            out[col] = np.interp(t - lag, t, out[col].to_numpy())
+        return out
+
+    world.log_processors.append(delay)
+    return {"wheel": wheel, "channels": channels, "lag_s": lag}
+
+
+def _effect_wft_crosstalk(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """A channel reads ``coefficient`` times another channel of the same wheel on top of its own load."""
+    wheel, (source,) = _wheel_channels("wft_crosstalk", {**params, "channels": [params["from"]]})
+    _, (target,) = _wheel_channels("wft_crosstalk", {**params, "channels": [params["to"]]})
+    k = float(params["coefficient"])
+    if source == target or not (math.isfinite(k) and abs(k) < 0.5):
+        raise ValueError(f"effect wft_crosstalk: from and to must differ and |coefficient| < 0.5, got "
+                         f"{source!r}, {target!r}, {k!r}")
+
+    def leak(log: pd.DataFrame) -> pd.DataFrame:
+        out = log.copy()
+        out[f"{wheel}_{target}"] = out[f"{wheel}_{target}"] + k * log[f"{wheel}_{source}"]
+        return out
+
+    world.log_processors.append(leak)
+    return {"wheel": wheel, "from": source, "to": target, "coefficient": k}
+
+
+def _effect_tyre_calibration(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The physical tyre is stiffer or more damped than its parameters say (a mis-calibrated model)."""
+    factors = {"vertical_stiffness_N_per_m": float(params.get("stiffness_factor", 1.0)),
+               "ring_damping_N_s_per_m": float(params.get("damping_factor", 1.0))}
+    if any(not (math.isfinite(f) and 0.2 < f < 5.0) for f in factors.values()):
+        raise ValueError(f"effect tyre_calibration: factors must lie in (0.2, 5), got {factors}")
+    world.tyre = dataclasses.replace(world.tyre, **{k: getattr(world.tyre, k) * f for k, f in factors.items()})
+    return {"factors": factors, **{k: getattr(world.tyre, k) for k in factors}}
+
+
+EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect_wft_lag,
+                                "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration}
 
 
 def apply_effects(world: MeasuredWorld, effects: list, rng: np.random.Generator) -> list[dict]:
