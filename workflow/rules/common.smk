@@ -375,3 +375,199 @@ def vehicle_figures():
 def vehicle_roads(vehicle):
     section = VEHICLE_SECTIONS.get(vehicle)
     return road_resolutions(section) if section else []
+
+
+# ----------------------------------------------------------------- friction stage
+
+FRICTION = config["friction"]
+
+
+def _friction_plan():
+    """Surfaces, their scans, runs, displacements, speeds and native steps, and the bench files."""
+    plan = {"surfaces": {}, "hysteresis": [], "imprints": [], "calibration": []}
+    if GENERATED:
+        from roadtex.site.instruments import micro_campaign as _mc
+
+        if not _mc.enabled(SITE_CONFIG):
+            return plan
+        spec = _mc.MicroCampaignSpec.from_config(SITE_CONFIG)
+        native = _fmt_mm(spec.scanner.step_m * 1e3)
+        for s in _mc.drag_surfaces(spec):
+            runs = spec.runs(s)
+            plan["surfaces"][s] = {
+                "scan": f"{CAMPAIGN_DIR}/{_mc.scan_file(s)}",
+                "native": native,
+                "logs": [f"{CAMPAIGN_DIR}/{_mc.force_log_file(r)}" for r in runs],
+                "frames": [
+                    f"{CAMPAIGN_DIR}/{_mc.frame_file(r, f)}"
+                    for r in runs
+                    for f in _mc.FRAMES
+                ],
+                "displacements": sorted(
+                    {_fmt_mm(r.displacement_m * 1e3) for r in runs}, key=float
+                ),
+                "speeds": sorted({_fmt_mm(r.speed_m_min) for r in runs}, key=float),
+                "pairs": {
+                    (_fmt_mm(r.displacement_m * 1e3), _fmt_mm(r.speed_m_min))
+                    for r in runs
+                },
+            }
+        plan["hysteresis"] = [
+            f"{CAMPAIGN_DIR}/{_mc.hysteresis_file(v)}" for v in spec.rig.speeds_m_min
+        ]
+        plan["imprints"] = [
+            f"{CAMPAIGN_DIR}/{_mc.imprint_file(d)}"
+            for d in spec.imprint_displacements_m
+        ]
+        plan["calibration"] = [f"{CAMPAIGN_DIR}/{_mc.CALIBRATION_CSV}"]
+        return plan
+    for s in sorted({m.metadata["surface"] for m in _CAMPAIGN.drag_runs()}):
+        scans = _CAMPAIGN.micro_scans(s)
+        if len(scans) != 1:
+            raise WorkflowError(
+                f"invalid campaign: {MANIFEST}: surface {s} has {len(scans)} laser scans; the friction stage needs one"
+            )
+        runs = _CAMPAIGN.drag_runs(s)
+        plan["surfaces"][s] = {
+            "scan": str(scans[0].path),
+            "native": _fmt_mm(scans[0].dx_mm),
+            "logs": [str(m.path) for m in runs],
+            "frames": [
+                str(f.path)
+                for m in runs
+                for f in _CAMPAIGN.thermal_frames(m.id).values()
+            ],
+            "displacements": sorted(
+                {_fmt_mm(m.metadata["displacement_mm"]) for m in runs}, key=float
+            ),
+            "speeds": sorted(
+                {_fmt_mm(m.metadata["speed_m_min"]) for m in runs}, key=float
+            ),
+            "pairs": {
+                (
+                    _fmt_mm(m.metadata["displacement_mm"]),
+                    _fmt_mm(m.metadata["speed_m_min"]),
+                )
+                for m in runs
+            },
+        }
+    plan["hysteresis"] = [str(m.path) for m in _CAMPAIGN.hysteresis_runs()]
+    plan["imprints"] = [str(m.path) for m in _CAMPAIGN.imprints()]
+    cal = _CAMPAIGN.thermal_calibration()
+    plan["calibration"] = [str(cal.path)] if cal is not None else []
+    return plan
+
+
+FRICTION_PLAN = _friction_plan()
+FRICTION_SURFACES = sorted(FRICTION_PLAN["surfaces"])
+
+
+def _friction_check():
+    if not FRICTION_SURFACES:
+        return
+    for s, p in FRICTION_PLAN["surfaces"].items():
+        # Tables 6-9 need every displacement at every speed of a surface.
+        missing = sorted(
+            (d, v)
+            for d in p["displacements"]
+            for v in p["speeds"]
+            if (d, v) not in p["pairs"]
+        )
+        if missing:
+            raise WorkflowError(
+                f"invalid campaign: {MANIFEST}: surface {s} has no drag run at (displacement mm, speed m/min) "
+                f"{missing}; the friction tables need every displacement at every speed"
+            )
+    missing = [
+        k for k in ("hysteresis", "imprints", "calibration") if not FRICTION_PLAN[k]
+    ]
+    if missing:
+        raise WorkflowError(
+            f"invalid campaign: {MANIFEST} has drag runs but no {', '.join(missing)} measurements; "
+            "the friction estimate needs the rubber (hysteresis), the contact area (imprints) and "
+            "the rubber temperature (thermal calibration)"
+        )
+
+
+_friction_check()
+
+
+def friction_resolutions(surface):
+    """Native scan step first, then every configured coarser resampling.
+
+    Steps at or below the scan's own are dropped: upsampling adds no texture.
+    """
+    native = FRICTION_PLAN["surfaces"][surface]["native"]
+    return [native] + [
+        r
+        for r in (_fmt_mm(x) for x in FRICTION["resolutions_mm"])
+        if float(r) > float(native) * (1 + 1e-9)
+    ]
+
+
+def friction_estimates():
+    """(surface, displacement, speed, resolution) of every estimate."""
+    return [
+        (s, d, v, r)
+        for s in FRICTION_SURFACES
+        for d in FRICTION_PLAN["surfaces"][s]["displacements"]
+        for v in FRICTION_PLAN["surfaces"][s]["speeds"]
+        for r in friction_resolutions(s)
+    ]
+
+
+def estimate_file(key, ext="parquet"):
+    s, d, v, r = key
+    return f"results/friction/estimate/{s}/d{d}mm_v{v}mpm_{r}mm.{ext}"
+
+
+def friction_scan_file(wildcards):
+    s = wildcards.surface
+    if wildcards.res == FRICTION_PLAN["surfaces"][s]["native"]:
+        return f"results/friction/scans/{s}/native.npz"
+    return f"results/friction/scans/{s}/resampled_{wildcards.res}mm.npz"
+
+
+FRICTION_TABLES = [
+    t
+    for s, names in (
+        ("concrete", ["table6_concrete_displacement", "table7_concrete_resolution"]),
+        ("paving", ["table8_paving_displacement", "table9_paving_resolution"]),
+    )
+    if s in FRICTION_SURFACES
+    for t in names
+]
+
+
+def friction_figures():
+    if not FRICTION_SURFACES:
+        return []
+    names = [
+        "thermal_calibration",
+        "temperature_rise",
+        "rubber",
+        "contact_area",
+        "resolution",
+    ]
+    names += [f"traces_{s}" for s in FRICTION_SURFACES]
+    return [f"results/figures/friction/{n}.png" for n in names]
+
+
+def friction_targets():
+    if not FRICTION_SURFACES:
+        return []
+    out = [
+        f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")
+    ]
+    out += [
+        f"results/tables/{t}.{ext}"
+        for t in ("friction_models", "friction_conditions")
+        for ext in ("csv", "md")
+    ]
+    return out + friction_figures()
+
+
+wildcard_constraints:
+    res=r"[0-9.]+",
+    d=r"[0-9.]+",
+    v=r"[0-9.]+",
