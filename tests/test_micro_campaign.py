@@ -288,3 +288,13 @@ def test_adding_a_speed_leaves_existing_runs_unchanged(generated, tmp_path):
     for f in generate.campaign_files(CFG, "micro_rubber"):
         if f.startswith("micro/hysteresis/"):
             assert (tmp_path / "more" / f).read_bytes() == (generated[1] / f).read_bytes(), f
+
+
+def test_truth_records_the_configured_effects(generated):
+    root = generated[1]
+    assert yaml.safe_load((root / TRUTH_DIR / generate.EFFECTS_FILE).read_text()) == {"macro": [], "micro": []}
+    cfg = copy.deepcopy(CFG)
+    cfg["wft"]["effects"] = [{"name": "wft_lag", "lag_s": 0.004}]
+    assert generate.configured_effects(cfg)["macro"] == [
+        {"instrument": "wheel_force_transducer", "name": "wft_lag", "lag_s": 0.004}]
+    assert f"{TRUTH_DIR}/{generate.EFFECTS_FILE}" in generate.campaign_files(CFG, "core")

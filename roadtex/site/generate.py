@@ -7,6 +7,7 @@ Layout written (see docs/campaign.md)::
     stereo/calibration/pairs.csv, *.png calibration views of the stereo rig
     stereo/<section>/pairs.csv, *.png   road image pairs with odometry
     truth/site.json                     the generating config, seed and derived facts
+    truth/effects.yaml                  the measured world's configured physical effects
     truth/surfaces/<section>.npz        noise-free heights at the scan step (roadtex NPZ)
     truth/surfaces/<section>_labels.npy surface labels (see roadtex.site.sections.LABELS)
     truth/setts_<section>.csv           the sett layout of paving sections
@@ -37,6 +38,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 import roadtex
 from roadtex.campaign.manifest import MANIFEST, TRUTH_DIR, write_manifest
@@ -46,6 +48,9 @@ from roadtex.site.instruments.profilometer import ProfilometerSpec, scan
 from roadtex.site.sections import LABELS, TrailerBlock, build_site
 from roadtex.surface.crg import write_crg
 from roadtex.surface.grid import RoadGrid, save_npz
+
+#: The configured effects, under truth/ (:func:`configured_effects`).
+EFFECTS_FILE = "effects.yaml"
 
 
 SITE_SECTIONS = ("qc_track", "trailer_block", "concrete_block")
@@ -71,7 +76,7 @@ def campaign_files(cfg: dict, part: str | None = None) -> list[str]:
     if part is None:
         return [f for p in parts(cfg) for f in campaign_files(cfg, p)]
     if part == "core":
-        files = [MANIFEST, f"{TRUTH_DIR}/site.json"]
+        files = [MANIFEST, f"{TRUTH_DIR}/site.json", f"{TRUTH_DIR}/{EFFECTS_FILE}"]
         for s in cfg["profilometer"]["sections"]:
             files.append(f"profilometer/{s}.crg")
         for s in truth_sections(cfg):
@@ -168,6 +173,19 @@ def _write_core(cfg: dict, out: Path) -> None:
     (out / TRUTH_DIR / "site.json").write_text(json.dumps(
         {"seed": seed, "config": cfg, "labels": {str(k): v for k, v in LABELS.items()}, "derived": derived},
         indent=2, sort_keys=True))
+    (out / TRUTH_DIR / EFFECTS_FILE).write_text(yaml.safe_dump(configured_effects(cfg), sort_keys=False))
+
+
+def configured_effects(cfg: dict) -> dict:
+    """The physical effects only the measured world has, as configured (``truth/effects.yaml``).
+
+    The diagnosis tests compare what the pipeline finds with this record; the
+    pipeline's own processing never reads it. Each run's truth record adds
+    what an effect drew for that run.
+    """
+    return {"macro": [{"instrument": "wheel_force_transducer", **dict(e)}
+                      for e in (cfg.get("wft") or {}).get("effects", [])],
+            "micro": []}
 
 
 def _write_part(cfg: dict, out: Path, part: str) -> None:
