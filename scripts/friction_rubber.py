@@ -7,7 +7,12 @@ import pandas as pd
 
 from roadtex.campaign.manifest import load_campaign
 from roadtex.friction.campaign_inputs import hysteresis_logs, hysteresis_test
-from roadtex.friction.rubber_fit import RubberFitParams, contact_area_at, damping_table, fit_rubber
+from roadtex.friction.rubber_fit import (
+    RubberFitParams,
+    contact_area_at,
+    damping_table,
+    fit_rubber,
+)
 from roadtex.friction.study import ESTIMATE_RUBBER_KEYS
 from roadtex.logs import log_to
 

@@ -4,7 +4,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from roadtex.friction.study import CONDITIONS_NOTE, CONDITIONS_TITLE, load_estimates, study_tables
+from roadtex.friction.study import (
+    CONDITIONS_NOTE,
+    CONDITIONS_TITLE,
+    load_estimates,
+    study_tables,
+)
 from roadtex.logs import log_to
 from roadtex.tables.friction_tables import write_friction_table
 from roadtex.tables.markdown import write_table

@@ -1,8 +1,8 @@
 """Rule friction_temperatures: the tread block's mean temperature before and after every drag run."""
 
 import json
-from pathlib import Path
 import warnings
+from pathlib import Path
 
 from roadtex.campaign.manifest import load_campaign
 from roadtex.friction.campaign_inputs import run_temperatures

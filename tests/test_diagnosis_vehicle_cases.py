@@ -7,7 +7,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadtex.diagnosis.engine import Gain, Recalibration, SegmentScale, TimeLag, diagnose
+from roadtex.diagnosis.engine import (
+    Gain,
+    Recalibration,
+    SegmentScale,
+    TimeLag,
+    diagnose,
+)
 from roadtex.diagnosis.vehicle_cases import segment_labels, vehicle_case
 
 SEGMENTS = [{"x_start_m": 0.0, "x_end_m": 1.0, "surface": "floor"},
@@ -47,7 +53,7 @@ def test_segment_labels():
 
 
 def test_case_is_aligned_labelled_and_timed():
-    force = lambda x: road_force(x, 1)  # noqa: E731
+    force = lambda x: road_force(x, 1)
     sim = series(5.0, 0.0, force)
     meas = series(5.0, 0.03, force)  # the log starts 30 mm further on...
     meas["distance_m"] -= 0.03  # ...but its start mark says 0
@@ -73,7 +79,7 @@ def test_distance_alignment_absorbs_a_time_lag_into_offsets_that_grow_with_speed
     lag_s = 0.006
     cases = []
     for i, v in enumerate((5.0, 10.0, 15.0)):
-        force = lambda x, i=i: road_force(x, 10 + i)  # noqa: E731
+        force = lambda x, i=i: road_force(x, 10 + i)
         sim = series(v, 0.0, force)
         for repeat in (1, 2):
             meas = series(v, 0.0, force, lag_s=lag_s, noise=5.0, seed=repeat)

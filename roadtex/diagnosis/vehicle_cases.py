@@ -20,7 +20,12 @@ import numpy as np
 import pandas as pd
 
 from roadtex.diagnosis.engine import Case
-from roadtex.tables.percentage_error import DISTANCE, align_offset_m, distance_grid, resample_on_distance
+from roadtex.tables.percentage_error import (
+    DISTANCE,
+    align_offset_m,
+    distance_grid,
+    resample_on_distance,
+)
 
 __all__ = ["segment_labels", "vehicle_case"]
 

@@ -68,7 +68,7 @@ def run_summary(runs: Sequence[DragLog], min_fz_N: float = force_table.DEFAULT_M
                      "speed_m_min": r.speed_m_min, "repeat": r.repeat, "cruise_speed_m_s": w.speed_m_s,
                      "fz_mean_N": float(np.mean(fz)), "fz_std_N": float(np.std(fz)), "mu_steady": w.steady_mu,
                      "mu_peak": w.peak_mu, "x_sliding_start_m": float(x[w.start]),
-                     "x_sliding_stop_m": float(x[w.stop - 1]), "n_samples": int(len(r.df))})
+                     "x_sliding_stop_m": float(x[w.stop - 1]), "n_samples": len(r.df)})
     return pd.DataFrame(rows, columns=list(RUN_COLUMNS)).sort_values(
         ["displacement_mm", "speed_m_min", "repeat"], ignore_index=True)
 

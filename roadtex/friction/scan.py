@@ -640,7 +640,10 @@ def resample(scan: MicroScan, step_m: float, order: int = 3) -> MicroScan:
     # An interpolating spline with FITPACK's end conditions: unlike ndimage's prefiltered
     # splines it needs no mirror or constant extension, which would bend a sloped
     # surface near the edges. Index coordinates keep the knots well conditioned.
-    from scipy import interpolate, ndimage  # on first use: every estimate job imports this module
+    from scipy import (  # on first use: every estimate job imports this module
+        interpolate,
+        ndimage,
+    )
 
     spline = interpolate.RectBivariateSpline(np.arange(nx), np.arange(ny), filled, kx=order, ky=order, s=0)
     z_new = spline(ix, iy)

@@ -28,9 +28,19 @@ import pandas as pd
 from roadtex.friction.rubber_fit import contact_area_at
 from roadtex.tables import friction_tables as ftab
 
-__all__ = ["ESTIMATE_RUBBER_KEYS", "TEMPERATURE_SOURCES", "estimate_column", "estimate_conditions", "estimate_params",
-           "estimate_all_models", "friction_tables", "load_estimates", "model_comparison", "spectra_params",
-           "study_layout"]
+__all__ = [
+    "ESTIMATE_RUBBER_KEYS",
+    "TEMPERATURE_SOURCES",
+    "estimate_all_models",
+    "estimate_column",
+    "estimate_conditions",
+    "estimate_params",
+    "friction_tables",
+    "load_estimates",
+    "model_comparison",
+    "spectra_params",
+    "study_layout",
+]
 
 TEMPERATURE_SOURCES = ("after", "before", "reference")
 _RTOL = 1e-9

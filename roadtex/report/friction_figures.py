@@ -13,11 +13,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-from roadtex.friction.rubber import Prony, Zener, loop_damping_N_s_m  # noqa: E402
+from roadtex.friction.rubber import Prony, Zener, loop_damping_N_s_m
 
 __all__ = ["contact_area_figure", "friction_figures", "resolution_figure", "rubber_figure", "temperature_rise_figure",
            "thermal_calibration_figure", "traces_figure"]
