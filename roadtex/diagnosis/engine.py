@@ -92,9 +92,7 @@ class Case:
         return dataclasses.replace(self, predicted=np.asarray(predicted, dtype=np.float64))
 
     def error_pct(self, predicted=None) -> float:
-        p = self.predicted if predicted is None else predicted
-        use = np.isfinite(self.measured) & np.isfinite(p)
-        return percentage_error(self.measured[use], p[use])
+        return float(heldout_errors([self], [self.predicted if predicted is None else predicted])[0])
 
 
 class Candidate:
@@ -130,6 +128,13 @@ def _pooled(cases, region=None):
     if not m or sum(x.size for x in m) < 3:
         raise ValueError("too few samples to fit")
     return np.concatenate(m), np.concatenate(p)
+
+
+def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """Least-squares ``m = g p`` (through the origin) and the standard error of ``g``."""
+    g = float(np.dot(m, p) / np.dot(p, p))
+    resid = m - g * p
+    return g, math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
 
 
 class Recalibration(Candidate):
@@ -201,10 +206,7 @@ class Gain(Candidate):
     signature = "residual proportional to the prediction, no offset, at every speed"
 
     def fit(self, cases):
-        m, p = _pooled(cases)
-        g = float(np.dot(m, p) / np.dot(p, p))
-        resid = m - g * p
-        se = math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
+        g, se = _scale(*_pooled(cases))
         return {"gain": g, "gain_se": se}
 
     def apply(self, case, params):
@@ -259,10 +261,7 @@ class SegmentScale(Candidate):
         self.name = f"segment_scale[{region}]"
 
     def fit(self, cases):
-        m, p = _pooled(cases, self.region)
-        g = float(np.dot(m, p) / np.dot(p, p))
-        resid = m - g * p
-        se = math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
+        g, se = _scale(*_pooled(cases, self.region))
         return {"scale": g, "scale_se": se}
 
     def apply(self, case, params):
@@ -306,14 +305,14 @@ def heldout_errors(cases: Sequence[Case], predictions: Sequence[np.ndarray], reg
     return np.asarray(out)
 
 
-def _score(cand: Candidate, train, held, z, min_gain_pct) -> Verdict:
+def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
+    """``before``: the held-out errors of the current predictions (the same for every candidate of a round)."""
     try:
         params = cand.fit(train)
         after = [cand.apply(c, params) for c in held]
     except ValueError as err:
         return Verdict(cand.name, {}, float("nan"), float("nan"), float("nan"), float("nan"), None, None, False,
                        f"not fitted: {err}")
-    before = heldout_errors(held, [c.predicted for c in held])
     after_e = heldout_errors(held, after)
     gains = before - after_e
     ok = np.isfinite(gains)
@@ -372,10 +371,11 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
     for k in range(max_causes):
         train = [c for c in current if c.training]
         held = [c for c in current if not c.training]
-        base = _score(baseline, train, held, z, min_gain_pct)
+        before = heldout_errors(held, [c.predicted for c in held])
+        base = _score(baseline, train, held, before, z, min_gain_pct)
         if baseline_used:
             base.passed, base.reason = False, "already applied"
-        verdicts = [_score(c, train, held, z, min_gain_pct) for c in pool]
+        verdicts = [_score(c, train, held, before, z, min_gain_pct) for c in pool]
         round_record = [dict(base.as_dict(), round=k, baseline=True)]
         best, best_cand = None, None
         for cand, v in zip(pool, verdicts):

@@ -225,6 +225,11 @@ _MM_KEYS = {"drag_step_mm": "drag_step_m"}
 ESTIMATE_RUBBER_KEYS = ("reference_temperature_C",)
 
 
+def _si_values(estimate_config: Mapping) -> dict:
+    """``friction.estimate`` keys as :class:`EstimateParams` fields (mm keys to m)."""
+    return {_MM_KEYS.get(k, k): (v * 1e-3 if k in _MM_KEYS else v) for k, v in estimate_config.items()}
+
+
 def spectra_params(estimate_config: Mapping, fill_max_gap_points, geometry: Mapping):
     """:class:`~roadtex.friction.estimate.EstimateParams` of a window-spectra job.
 
@@ -233,7 +238,7 @@ def spectra_params(estimate_config: Mapping, fill_max_gap_points, geometry: Mapp
     """
     from roadtex.friction.estimate import EstimateParams
 
-    values = {_MM_KEYS.get(k, k): (v * 1e-3 if k in _MM_KEYS else v) for k, v in estimate_config.items()}
+    values = _si_values(estimate_config)
     values.update(block_length_m=float(geometry["block_length_m"]), block_width_m=float(geometry["block_width_m"]),
                   y_centre_m=float(geometry["y_m"]), fill_max_gap_points=fill_max_gap_points)
     return EstimateParams.from_config(values)
@@ -244,8 +249,7 @@ def estimate_params(spectra, estimate_config: Mapping, rubber_config: Mapping, r
     """Parameters of one estimate: the spectra's own shape fields, the rest from the config."""
     from roadtex.friction.estimate import SPECTRA_FIELDS, EstimateParams
 
-    values = {_MM_KEYS.get(k, k): (v * 1e-3 if k in _MM_KEYS else v) for k, v in estimate_config.items()}
-    values = {k: v for k, v in values.items() if k not in SPECTRA_FIELDS}
+    values = {k: v for k, v in _si_values(estimate_config).items() if k not in SPECTRA_FIELDS}
     values.update(spectra.params)
     values.update(reference_temperature_C=float(rubber_config["reference_temperature_C"]), rubber_model=rubber_model,
                   rubber_params=dict(rubber_params))
@@ -258,7 +262,8 @@ def load_estimates(paths) -> tuple[dict, pd.DataFrame]:
     Returns
     -------
     estimates : dict
-        ``(surface, displacement_mm, speed_m_min, resolution_mm) -> DataFrame``.
+        ``(surface, displacement_mm, speed_m_min, resolution_mm) -> DataFrame``;
+        each frame's ``attrs["meta"]`` is its sidecar.
     conditions : DataFrame
         One row per estimate: the key, ``fz_N``, ``contact_area_m2``,
         ``sigma0_Pa``, ``temperature_C``, ``log10_aT`` and the mean of every
@@ -273,6 +278,7 @@ def load_estimates(paths) -> tuple[dict, pd.DataFrame]:
             continue
         meta = json.loads(Path(p[: -len(".parquet")] + ".json").read_text())
         df = pd.read_parquet(p)
+        df.attrs["meta"] = meta
         key = (meta["surface"], float(meta["displacement_mm"]), float(meta["speed_m_min"]),
                float(meta["resolution_mm"]))
         estimates[key] = df

@@ -206,8 +206,8 @@ def friction_figures(inputs, outputs: Mapping, surfaces, tables_config: Mapping)
                                           outputs["thermal_calibration"]),
                temperature_rise_figure(pd.read_csv(inputs.temperatures), outputs["temperature_rise"])]
     estimates, conditions = load_estimates(inputs.estimates)
-    metas = {Path(f).stem: json.loads(Path(f).read_text()) for f in inputs.estimates if str(f).endswith(".json")}
-    sp = next(iter(metas.values()))["spectra_params"]
+    metas = [df.attrs["meta"] for df in estimates.values()]
+    sp = metas[0]["spectra_params"]
     # The Klueppel band of the study: 2 pi v / block length to 2 pi v / (lambda_min_steps * finest step).
     dx = min(k[3] for k in estimates) * 1e-3
     band = (2 * math.pi * conditions["speed_m_min"].min() / 60 / sp["block_length_m"],
@@ -223,7 +223,7 @@ def friction_figures(inputs, outputs: Mapping, surfaces, tables_config: Mapping)
         native = min(k[3] for k in estimates if k[0] == s)
         est = {(k[1], k[2]): df for k, df in estimates.items() if k[0] == s and k[3] == native}
         scan = read_scan(scan_path)
-        y = next(m for m in metas.values() if m["surface"] == s)["spectra_params"]["y_centre_m"]
+        y = next(m for m in metas if m["surface"] == s)["spectra_params"]["y_centre_m"]
         j = int(np.clip(round((y - scan.y0_m) / scan.dy_m), 0, scan.shape[1] - 1))
         written.append(traces_figure(s, pd.read_parquet(pos), pd.read_parquet(tr), est, column, scan.x_m,
                                      scan.z_m[:, j], outputs[f"traces_{s}"]))

@@ -331,6 +331,13 @@ def parts(cfg: dict) -> list[str]:
             + [f"{PART_DRAG_PREFIX}{s}" for s in drag_surfaces(spec)])
 
 
+def _part_spec(cfg: dict, part: str) -> MicroCampaignSpec:
+    """The campaign's spec, after checking that ``part`` is one of :func:`parts`."""
+    if part not in parts(cfg):
+        raise ValueError(f"unknown micro campaign part {part!r}; parts are {parts(cfg)}")
+    return MicroCampaignSpec.from_config(cfg)
+
+
 def part_files(cfg: dict, part: str) -> list[str]:
     """Relative paths of the files a part writes; the calibration frames excepted (the
     calibration CSV lists them).
@@ -340,9 +347,7 @@ def part_files(cfg: dict, part: str) -> list[str]:
     ValueError
         For a part that is not one of :func:`parts`.
     """
-    if part not in parts(cfg):
-        raise ValueError(f"unknown micro campaign part {part!r}; parts are {parts(cfg)}")
-    spec = MicroCampaignSpec.from_config(cfg)
+    spec = _part_spec(cfg, part)
     if part == PART_SCANS:
         return [scan_file(s) for s in SURFACES] + [f"{TRUTH_MICRO}/scans/{s}.json" for s in SURFACES]
     if part == PART_RUBBER:
@@ -667,9 +672,7 @@ def write_part(cfg: dict, part: str, out: Path, progress=None) -> None:
     ValueError
         For a part that is not one of :func:`parts`.
     """
-    if part not in parts(cfg):
-        raise ValueError(f"unknown micro campaign part {part!r}; parts are {parts(cfg)}")
-    spec = MicroCampaignSpec.from_config(cfg)
+    spec = _part_spec(cfg, part)
     _check_unique_keys(spec)
     if part == PART_RUBBER:
         write_rubber(spec, out)

@@ -175,16 +175,9 @@ class RubberRigSpec:
         ValueError
             Naming an unknown key.
         """
-        if not isinstance(config, dict):
-            raise ValueError(f"rubber rig configuration must be a mapping, got {type(config).__name__}")
-        fields = {f.name for f in dataclasses.fields(cls)}
-        for key in config:
-            if key not in fields:
-                raise ValueError(f"unknown rubber rig parameter {key!r}; expected one of {sorted(fields)}")
-        values = dict(config)
-        if isinstance(values.get("rubber"), dict):
-            values["rubber"] = Prony.from_config(values["rubber"])
-        return cls(**values)
+        if isinstance(config, dict) and isinstance(config.get("rubber"), dict):
+            config = {**config, "rubber": Prony.from_config(config["rubber"])}
+        return from_mapping(cls, config, "rubber rig")
 
     @property
     def face_area_m2(self) -> float:
