@@ -23,6 +23,7 @@ include: "workflow/rules/stereo.smk"
 include: "workflow/rules/road.smk"
 include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/friction.smk"
+include: "workflow/rules/diagnosis.smk"
 
 
 rule all:
@@ -36,3 +37,4 @@ rule all:
         validation_targets(),
         vehicle_targets(),
         friction_targets(),
+        diagnosis_targets(),

@@ -74,7 +74,8 @@ campaign:
     damper_Ns_per_m: 3000
   tyre: {}
   wft:
-    repeats: 2
+    # Four repeats: two fit the diagnosis's candidates, two judge them (docs/diagnosis.md).
+    repeats: 4
     speed_kmh: 5
     tyre_resolution: double
     true_road_step_mm: 1.0
@@ -84,7 +85,12 @@ campaign:
     track_y_sd_mm: 10
     start_mark_sd_mm: 20
     sensor: {sample_rate_Hz: 2000, anti_alias_cutoff_Hz: 400, filter_order: 4, force_noise_N: 5.0, moment_noise_N_m: 1.0, force_offset_sd_N: 20.0, moment_offset_sd_N_m: 3.0, encoder_counts_per_rev: 4096}
-    effects: []
+    # The thesis's own named causes of the trailer's errors: the hand-made ramps are not the
+    # planes the ramp model makes of them, and the painted ramp plate grips less than the
+    # paving (docs/campaign.md lists every effect).
+    effects:
+      - {name: ramp_unevenness, rms_mm: 1.5, min_wavelength_mm: 120, max_wavelength_mm: 500}
+      - {name: ramp_friction, mu: 0.5}
   # The micro-texture and friction campaign of the thesis's bench (docs/campaign.md): laser
   # scans of the concrete block and of two paving setts with their joint, tread-block drag
   # tests on both with thermal frames before and after each, hysteresis logs, imprints and
@@ -203,3 +209,25 @@ friction:
   temperature_source: after
   experiment: {min_fz_N: 15.0, position_step_mm: 1.0}
   tables: {estimator: klueppel, rubber_model: zener, resolution_displacement_mm: null}
+
+# The diagnosis (docs/diagnosis.md): named causes as small model extensions, fitted on
+# training repeats and judged on held-out ones against the noise floor of the repeats.
+diagnosis:
+  significance_z: 2.33
+  min_gain_pct: 0.2
+  max_causes: 4
+  macro:
+    road_resolution_mm: 1
+    tyre_resolution: standard
+    training_repeats: 2
+    channels: [fz_N, fx_N, fy_N, mx_N_m, my_N_m, mz_N_m]
+    profile_channel: fz_N
+    tyre_sensitivities: {vertical_stiffness_N_per_m: 1.1, ring_damping_N_s_per_m: 1.5}
+    tyre_factor_range: [0.5, 2.0]
+    friction_surfaces: [ramp_plate]
+    friction_probe_mu: 0.5
+    friction_mu_range: [0.05, 2.0]
+    gain_tolerance: 0.05
+    profile_surfaces: [ramp_plate]
+    profile_terms: 8
+    profile_probe_mm: 1.0

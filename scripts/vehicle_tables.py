@@ -4,8 +4,8 @@ from pathlib import Path
 
 from roadtex.logs import log_to
 from roadtex.tables.markdown import write_table
-from roadtex.tables.vehicle_tables import (comparison_params, load_study_runs, run_summary, study_tables,
-                                           write_vehicle_table)
+from roadtex.tables.vehicle_tables import (comparison_params, load_run, load_study_runs, on_section, run_summary,
+                                           study_tables, write_vehicle_table)
 
 with log_to(snakemake.log[0]) as log:
     p = snakemake.params
@@ -13,8 +13,13 @@ with log_to(snakemake.log[0]) as log:
     runs, measured = load_study_runs(snakemake.input.runs, snakemake.input.measured, comp["exclude_start_m"])
     log.info("%d simulations, %d measured runs", len(runs), len(measured))
     out = Path(snakemake.output[0]).parent
+    extended = None
+    if snakemake.input.extended:
+        # The diagnosis's extended model for Table 4's held-out columns.
+        ext_series, ext_meta = load_run(*snakemake.input.extended)
+        extended = (on_section(ext_series, ext_meta["segments"], comp["exclude_start_m"]), ext_meta)
     for name, (df, title, notes, used) in study_tables(runs, measured, p.qc_roads, p.trailer_roads, p.study, comp,
-                                                       p.tables).items():
+                                                       p.tables, extended, p.training_repeats).items():
         write_vehicle_table(df, out / f"{name}.csv", out / f"{name}.md", title, notes, params=used)
         log.info("%s: %d rows", name, len(df))
     summary = run_summary(runs)

@@ -114,6 +114,15 @@ class Candidate:
     def apply(self, case: Case, params: dict) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def check(self, cases: Sequence[Case], params: dict) -> str | None:
+        """Why the fitted cause is not credible (its signature fails, its parameters are unphysical), or None.
+
+        A candidate that gains on held-out data but fails its own signature
+        test is not a finding: a sensor gain that differs between segments is
+        model-form error, a friction coefficient of 4 is not a friction change.
+        """
+        return None
+
 
 def _pooled(cases, region=None):
     m, p = [], []
@@ -168,10 +177,18 @@ class LinearisedRefit(Candidate):
     signature = "residual in the span of the model's parameter sensitivities"
     is_baseline = True
 
-    def __init__(self, parameters: Sequence[str]):
+    def __init__(self, parameters: Sequence[str], bounds: dict | None = None):
         self.parameters = list(parameters)
         if not self.parameters:
             raise ValueError("a linearised re-fit needs at least one parameter")
+        # Coefficient ranges the physical parameters can credibly take (a tyre 4 times stiffer is not a
+        # mis-calibration, a friction coefficient of 4 not a friction change).
+        self.bounds = dict(bounds or {})
+
+    def check(self, cases, params):
+        out = [f"{p} = {params[p]:.3g} outside [{lo:.3g}, {hi:.3g}]" for p, (lo, hi) in self.bounds.items()
+               if not lo <= params[p] <= hi]
+        return ("unphysical: " + "; ".join(out)) if out else None
 
     def _design(self, case):
         try:
@@ -200,14 +217,39 @@ class LinearisedRefit(Candidate):
 
 
 class Gain(Candidate):
-    """A transducer channel reading ``gain`` times the load (calibration error of the sensor)."""
+    """A transducer channel reading ``gain`` times the load (calibration error of the sensor).
+
+    Signature check: the gain fitted inside each segment (training cases, labels
+    with at least ``min_samples``) must agree with the global gain within
+    ``tolerance`` (relative): a transducer does not know which surface it is on.
+    """
 
     name = "sensor_gain"
-    signature = "residual proportional to the prediction, no offset, at every speed"
+    signature = "residual proportional to the prediction, no offset, the same gain in every segment"
+
+    def __init__(self, tolerance: float = 0.05, min_samples: int = 100):
+        self.tolerance, self.min_samples = float(tolerance), int(min_samples)
 
     def fit(self, cases):
         g, se = _scale(*_pooled(cases))
-        return {"gain": g, "gain_se": se}
+        out = {"gain": g, "gain_se": se}
+        labels = sorted({str(v) for c in cases if c.labels is not None for v in np.unique(c.labels)} - {""})
+        for lab in labels:
+            try:
+                m, p = _pooled(cases, lab)
+            except ValueError:
+                continue
+            if m.size >= self.min_samples:
+                out[f"gain[{lab}]"] = _scale(m, p)[0]
+        return out
+
+    def check(self, cases, params):
+        g = params["gain"]
+        off = {k: v for k, v in params.items() if k.startswith("gain[") and abs(v - g) > self.tolerance * abs(g)}
+        if off:
+            return (f"the gain differs between segments ({', '.join(f'{k} {v:.3g}' for k, v in off.items())} "
+                    f"against {g:.3g}): not a sensor gain")
+        return None
 
     def apply(self, case, params):
         return params["gain"] * case.predicted
@@ -313,6 +355,7 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
     except ValueError as err:
         return Verdict(cand.name, {}, float("nan"), float("nan"), float("nan"), float("nan"), None, None, False,
                        f"not fitted: {err}")
+    implausible = cand.check(train, params)
     after_e = heldout_errors(held, after)
     gains = before - after_e
     ok = np.isfinite(gains)
@@ -325,9 +368,11 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
     if cand.region is not None:
         rb = float(np.nanmean(heldout_errors(held, [c.predicted for c in held], cand.region)))
         ra = float(np.nanmean(heldout_errors(held, after, cand.region)))
-    passed = mean > min_gain_pct and mean > z * se
+    significant = mean > min_gain_pct and mean > z * se
+    passed = significant and implausible is None
     reason = (f"held-out gain {mean:.3g} +- {se:.2g} points" +
-              ("" if passed else f" (needs > {min_gain_pct:g} and > {z:g} standard errors)"))
+              ("" if significant else f" (needs > {min_gain_pct:g} and > {z:g} standard errors)") +
+              ("" if implausible is None else f"; rejected: {implausible}"))
     return Verdict(cand.name, params, mean, se, float(np.nanmean(before)), float(np.nanmean(after_e)), rb, ra,
                    passed, reason)
 

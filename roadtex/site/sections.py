@@ -232,6 +232,9 @@ class TrailerBlock(Section):
     """
 
     kind = "paving_block_with_ramps"
+    #: Segment names and surfaces in order along x (the geometry sets their ends).
+    LAYOUT = (("approach", "floor"), ("on_ramp", "ramp_plate"), ("block", "granite_paving_replica"),
+              ("off_ramp", "ramp_plate"), ("exit", "floor"))
     surface_name = "granite_paving_replica"
 
     def __init__(self, name, width_m, block_length_m, block_height_m, ramp_angle_deg, approach_m,
@@ -245,13 +248,10 @@ class TrailerBlock(Section):
         self.x_on, self.x_block, self.x_off, self.x_exit = a, a + r, a + r + b, a + 2 * r + b
         self.length_m = a + 2 * r + b + approach_m
         self.surface, self.ramp_texture, self.floor_texture = surface, ramp_texture, floor_texture
-        self.segments = [
-            Segment("approach", 0.0, self.x_on, "floor"),
-            Segment("on_ramp", self.x_on, self.x_block, "ramp_plate", block_height_m),
-            Segment("block", self.x_block, self.x_off, "granite_paving_replica"),
-            Segment("off_ramp", self.x_off, self.x_exit, "ramp_plate", -block_height_m),
-            Segment("exit", self.x_exit, self.length_m, "floor"),
-        ]
+        ends = (0.0, self.x_on, self.x_block, self.x_off, self.x_exit, self.length_m)
+        rises = (None, block_height_m, None, -block_height_m, None)
+        self.segments = [Segment(name, ends[k], ends[k + 1], surface, rises[k])
+                         for k, (name, surface) in enumerate(self.LAYOUT)]
 
     def evaluate(self, x, y, step_m, heights=True, sampler=None):
         x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))

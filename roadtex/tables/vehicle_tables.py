@@ -196,7 +196,8 @@ def speed_table(runs: Mapping, params: Mapping | None = None) -> pd.DataFrame:
     return pd.DataFrame(_rows(columns, CHANNELS, WINDOWS, sorted(unstable)))
 
 
-def table4_trailer_vs_measured(runs: Mapping, measured: list, params: Mapping | None = None) -> pd.DataFrame:
+def table4_trailer_vs_measured(runs: Mapping, measured: list, params: Mapping | None = None,
+                               extended: tuple | None = None, training_repeats: int | None = None) -> pd.DataFrame:
     """Table 4: trailer, reference tyre, every road against each measured repeat (aligned on distance).
 
     Each simulation is compared with every repeat (the repeat is the reference of
@@ -206,6 +207,12 @@ def table4_trailer_vs_measured(runs: Mapping, measured: list, params: Mapping | 
     (max - min) over repeats (0 for one repeat), ``road_{r}mm_max_abs_offset_mm`` the
     largest alignment shift applied (a check that alignment stayed plausible); then
     ``n_repeats`` and ``unstable_runs``.
+
+    With the diagnosis's ``extended`` run (series, meta) and its
+    ``training_repeats``, two more columns compare on the held-out repeats only
+    (those numbered above ``training_repeats``, which the extension was not
+    fitted on): ``road_{r}mm_heldout_pct`` the baseline at the extended run's
+    road ``r`` and ``extended_{r}mm_heldout_pct`` the extended model.
     """
     if not measured:
         raise ValueError("missing measured runs: Table 4 needs at least one measured repeat")
@@ -231,6 +238,18 @@ def table4_trailer_vs_measured(runs: Mapping, measured: list, params: Mapping | 
             rows.append(row)
     used = [(run_label(k), runs[k][1]) for k in keys.values()]
     used += [(f"measured repeat {i + 1}", m) for i, (_, m) in enumerate(measured)]
+    if extended is not None:
+        held = [m for m in measured if int(m[1]["repeat"]) > int(training_repeats)]
+        if len(held) < 1:
+            raise ValueError(f"the extended column needs held-out repeats (numbered above {training_repeats})")
+        r_ext = float(extended[1]["road_resolution_mm"])
+        base = _get(runs, ("trailer", r_ext, v, extended[1]["tyre_resolution"]))
+        name = _num(r_ext)
+        for k, row in enumerate(rows):
+            w, ch = row["window"], row["channel"]
+            for label, sim in ((f"road_{name}mm_heldout_pct", base), (f"extended_{name}mm_heldout_pct", extended)):
+                row[label] = float(np.mean([_pair_errors(rep, sim, [ch], w, comp)[0][ch] for rep in held]))
+        used.append(("extended model", extended[1]))
     unstable = "; ".join(sorted(set(_unstable(used))))
     df = pd.DataFrame(rows)
     df["n_repeats"] = len(measured)
@@ -411,12 +430,14 @@ def comparison_params(cfg: Mapping) -> dict:
 
 
 def study_tables(runs: Mapping, measured: list, qc_roads, trailer_roads, study: Mapping, comparison: Mapping,
-                 names) -> dict:
+                 names, extended: tuple | None = None, training_repeats: int | None = None) -> dict:
     """The study's vehicle tables ``name -> (DataFrame, title, notes, comparison params used)``.
 
     ``qc_roads``/``trailer_roads`` are the road steps (mm) of each vehicle, measured step
     first; ``study`` is ``config.vehicle.study``; ``comparison`` the output of
-    :func:`comparison_params`; ``names`` the tables wanted (keys of :data:`TITLES`).
+    :func:`comparison_params`; ``names`` the tables wanted (keys of :data:`TITLES`);
+    ``extended`` and ``training_repeats`` the diagnosis's extended run for Table 4
+    (:func:`table4_trailer_vs_measured`).
     """
     qc = [float(r) for r in qc_roads]
     tr = [float(r) for r in trailer_roads]
@@ -433,7 +454,8 @@ def study_tables(runs: Mapping, measured: list, qc_roads, trailer_roads, study: 
         tp = {**comp, "speed_kmh": float(study["trailer_speed_kmh"]), "reference_road_mm": tr[0],
               "roads_mm": tuple(tr[1:]), "all_roads_mm": tuple(tr)}
         builders["table5_trailer_sim_vs_1mm_sim"] = (lambda: table5_trailer_vs_1mm(runs, tp), comp)
-        builders["table4_trailer_sim_vs_experiment"] = (lambda: table4_trailer_vs_measured(runs, measured, tp),
+        builders["table4_trailer_sim_vs_experiment"] = (lambda: table4_trailer_vs_measured(runs, measured, tp, extended,
+                                                                                           training_repeats),
                                                         {**comp, "align": True})
     unknown = [n for n in names if n not in builders]
     if unknown:

@@ -12,6 +12,8 @@ import numpy as np
 import pandas as pd
 
 from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.extension import ModelExtension
+from roadtex.vehicle.road_surface import DEFAULT_MU
 from roadtex.vehicle.runs import (
     SimulationSettings,
     flat_track,
@@ -42,7 +44,8 @@ def section_length_m(segments: list[dict]) -> float:
 
 
 def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dict, speed_kmh: float,
-                    tyre_resolution: str, progress=None) -> tuple[pd.DataFrame, dict]:
+                    tyre_resolution: str, progress=None,
+                    extension: ModelExtension | None = None) -> tuple[pd.DataFrame, dict]:
     """One run of the study.
 
     Parameters
@@ -57,6 +60,9 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         ``config["vehicle"]``.
     speed_kmh : float
     tyre_resolution : {"half", "standard", "double"}
+    extension : ModelExtension, optional
+        A change of the model (a sensitivity run or the diagnosis's extended
+        model; :mod:`roadtex.vehicle.extension`), recorded in the metadata.
 
     Returns
     -------
@@ -65,13 +71,16 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
     if vehicle not in VEHICLES:
         raise ValueError(f"vehicle must be one of {VEHICLES}, got {vehicle!r}")
     settings = SimulationSettings.from_config(cfg["simulation"])
-    tyre = TyreParams.from_config({**cfg.get("tyre", {}), "resolution": tyre_resolution})
+    ext = extension or ModelExtension()
+    tyre = ext.tyre(TyreParams.from_config({**cfg.get("tyre", {}), "resolution": tyre_resolution}))
     trailer = TrailerParams.from_config(cfg["trailer"])
     length = section_length_m(segments)
     if vehicle == "quarter_car":
         rc = cfg["quarter_car_run"]
         y = _track_y(grid, rc["track_y_m"])
-        series, meta = simulate_quarter_car(grid, trailer.quarter_car(), tyre, speed_kmh, settings,
+        if ext.surface_mu:
+            raise ValueError("a quarter-car run has one friction coefficient: surface_mu does not apply")
+        series, meta = simulate_quarter_car(ext.grid(grid, segments), trailer.quarter_car(), tyre, speed_kmh, settings,
                                             float(rc["start_x_m"]), length - float(rc["end_margin_m"]), y,
                                             progress=progress)
         meta["quarter_car_from"] = "trailer: one wheel, the body mass on its spring at rest"
@@ -83,11 +92,13 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         z_flat = flat_track_height(grid, segments, rc["flat_reference_surfaces"])
         start, end = float(rc["start_x_m"]), length - float(rc["end_margin_m"])
         right = flat_track(z_flat, start, end, y - trailer.track_m)
-        series, meta = simulate_trailer(road_surface(grid), right, trailer, tyre, speed_kmh, settings, start, end, y,
+        left = road_surface(ext.grid(grid, segments), mu=ext.mu(segments, DEFAULT_MU))
+        series, meta = simulate_trailer(left, right, trailer, tyre, speed_kmh, settings, start, end, y,
                                         progress=progress)
         meta["flat_track_height_m"] = z_flat
         meta["levelling"] = fit if rc["level"] else None
     meta["tyre_resolution"] = tyre_resolution
+    meta["extension"] = None if ext.empty else ext.as_dict()
     meta["segments"] = [dict(s) for s in segments]
     values = series.drop(columns=[c for c in series.columns if c.endswith("_in_contact")]).to_numpy(dtype=float)
     finite = np.isfinite(values).all(axis=1)

@@ -571,3 +571,79 @@ wildcard_constraints:
     res=r"[0-9.]+",
     d=r"[0-9.]+",
     v=r"[0-9.]+",
+
+
+# ----------------------------------------------------------------- diagnosis stage
+
+from roadtex.diagnosis.macro import sensitivity_runs as _sensitivity_runs
+
+DIAGNOSIS = config["diagnosis"]
+DIAG_MACRO = DIAGNOSIS["macro"]
+
+
+def _trailer_segments():
+    """Names and surfaces of the trailer section's segments (planning only)."""
+    if GENERATED:
+        from roadtex.site.sections import TrailerBlock
+
+        return [{"name": n, "surface": s} for n, s in TrailerBlock.LAYOUT]
+    return _CAMPAIGN.sections[TRAILER_SECTION]["segments"]
+
+
+def _macro_plan():
+    """Whether the macro diagnosis runs and why not: it needs the trailer, its
+    baseline simulation and training plus at least two held-out repeats."""
+    if not TRAILER_SECTION or not WFT_RUNS:
+        return None, "no measured trailer runs"
+    need = DIAG_MACRO["training_repeats"] + 2
+    if len(WFT_RUNS) < need:
+        return None, (
+            f"{len(WFT_RUNS)} measured trailer repeats; diagnosis.macro needs "
+            f"training_repeats + 2 = {need}"
+        )
+    res = _fmt_mm(DIAG_MACRO["road_resolution_mm"])
+    if res not in vehicle_roads("trailer"):
+        raise WorkflowError(
+            f"config diagnosis.macro.road_resolution_mm is {res}, not one of the trailer's "
+            f"roads {vehicle_roads('trailer')}"
+        )
+    try:
+        runs = _sensitivity_runs(DIAG_MACRO, _trailer_segments())
+    except ValueError as err:
+        raise WorkflowError(f"config diagnosis.macro: {err}")
+    speed = _fmt_mm(VEHICLE["study"]["trailer_speed_kmh"])
+    base = f"results/vehicle/trailer/{res}mm_{speed}kmh_{DIAG_MACRO['tyre_resolution']}"
+    return {"res": res, "speed": speed, "baseline": base, "runs": runs}, ""
+
+
+MACRO_PLAN, MACRO_SKIPPED = _macro_plan()
+if MACRO_PLAN is None:
+    print(f"roadtex: the macro diagnosis is skipped ({MACRO_SKIPPED})", file=sys.stderr)
+
+
+def macro_sensitivity_files():
+    return [
+        f"results/diagnosis/macro/sensitivity/{r}/{f}"
+        for r in MACRO_PLAN["runs"]
+        for f in ("series.parquet", "run.json")
+    ]
+
+
+def diagnosis_targets():
+    if MACRO_PLAN is None:
+        return []
+    return [
+        "results/diagnosis/macro.json",
+        "results/tables/diagnosis_macro.csv",
+        "results/tables/diagnosis_macro.md",
+        "results/diagnosis/macro/extended/series.parquet",
+    ]
+
+
+def extended_run_files():
+    """The diagnosis's extended trailer run (Table 4's extended columns), if it runs."""
+    if MACRO_PLAN is None:
+        return []
+    return [
+        f"results/diagnosis/macro/extended/{f}" for f in ("series.parquet", "run.json")
+    ]

@@ -46,6 +46,7 @@ rule vehicle_tables:
     input:
         runs=vehicle_run_files(),
         measured=measured_run_files(),
+        extended=extended_run_files(),
     output:
         [f"results/tables/{t}.{ext}" for t in VEHICLE_TABLES for ext in ("csv", "md")],
         runs_csv="results/tables/vehicle_runs.csv",
@@ -60,6 +61,7 @@ rule vehicle_tables:
         qc_roads=vehicle_roads("quarter_car"),
         trailer_roads=vehicle_roads("trailer"),
         tables=VEHICLE_TABLES,
+        training_repeats=DIAG_MACRO["training_repeats"],
     script:
         "../../scripts/vehicle_tables.py"
 

@@ -6,7 +6,7 @@ description: >
   Defaults are those of the full study.
 type: object
 additionalProperties: false
-required: [seed, campaign, stereo, road, vehicle, friction]
+required: [seed, campaign, stereo, road, vehicle, friction, diagnosis]
 properties:
   seed:
     type: integer
@@ -179,7 +179,7 @@ properties:
           the sensor model (docs/campaign.md).
         additionalProperties: false
         properties:
-          repeats: {type: integer, minimum: 0, default: 2, description: Runs recorded (0 leaves the wheel forces out of the campaign); each is its own generation job.}
+          repeats: {type: integer, minimum: 0, default: 4, description: "Runs recorded (0 leaves the wheel forces out of the campaign); each is its own generation job. The macro diagnosis needs diagnosis.macro.training_repeats + 2."}
           speed_kmh: {type: number, exclusiveMinimum: 0, default: 5, description: Towing speed (the thesis's 5 km/h).}
           tyre_resolution: {enum: [half, standard, double], default: double, description: Tyre resolution of the measured world's simulation.}
           true_road_step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Grid step of the true road the measured world's tyre rolls on.}
@@ -583,6 +583,63 @@ properties:
           estimator: {enum: [klueppel, persson], default: klueppel, description: Estimator of Tables 6-9 (the thesis's is Heinrich/Klueppel).}
           rubber_model: {enum: [zener, prony], default: zener, description: "Rubber of Tables 6-9: the thesis's Zener per speed or the broad Prony fit (both are in every estimate file)."}
           resolution_displacement_mm: {type: [number, "null"], default: null, description: "Displacement of the resolution tables (7 and 9); null: each surface's largest (the thesis's 3 mm)."}
+
+  diagnosis:
+    type: object
+    description: "The diagnosis (docs/diagnosis.md, roadtex/diagnosis/): named causes as small model extensions fitted on training repeats and judged on held-out ones."
+    additionalProperties: false
+    properties:
+      significance_z: {type: number, exclusiveMinimum: 0, default: 2.33, description: "A candidate passes when its mean held-out gain exceeds this many standard errors of the gain across held-out repeats (one-sided 99 %): the repeats' spread is the noise floor."}
+      min_gain_pct: {type: number, minimum: 0, default: 0.2, description: Smallest mean held-out gain worth a claim, percentage points of Eq. 22.}
+      max_causes: {type: integer, minimum: 1, default: 4, description: Rounds of the greedy search (causes accepted at most).}
+      macro:
+        type: object
+        description: "Measured trailer wheel forces against the trailer simulation (roadtex/diagnosis/macro.py)."
+        additionalProperties: false
+        properties:
+          road_resolution_mm: {type: number, exclusiveMinimum: 0, default: 1, description: Road resolution of the baseline simulation (one of road.resolutions_mm or the native step).}
+          tyre_resolution: {enum: [half, standard, double], default: standard, description: Tyre of the baseline and every sensitivity run.}
+          training_repeats: {type: integer, minimum: 1, default: 2, description: "Repeats numbered up to this fit the candidates; the others (at least two) are held out."}
+          channels:
+            type: array
+            items: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m]}
+            minItems: 1
+            default: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m]
+            description: Channels of the measured wheel diagnosed (each on its own).
+          profile_channel: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m], default: fz_N, description: "The channel whose accepted geometry and tyre re-fit make the extended model (the one that sees heights)."}
+          tyre_sensitivities:
+            type: object
+            additionalProperties: {type: number, exclusiveMinimum: 0}
+            default: {vertical_stiffness_N_per_m: 1.1, ring_damping_N_s_per_m: 1.5}
+            description: "Tyre parameters of the baseline re-fit (mis-calibration) and the factor each sensitivity run scales it by (roadtex/vehicle/tyre.py names)."
+          tyre_factor_range:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.5, 2.0]
+            description: "A re-fitted tyre parameter outside this range of its model value is not a credible mis-calibration; the re-fit is then rejected (it still bars named causes only when it passes)."
+          friction_surfaces:
+            type: array
+            items: {type: string}
+            default: [ramp_plate]
+            description: Surfaces that get a friction-change candidate (a sensitivity run with their mu at friction_probe_mu).
+          friction_probe_mu: {type: number, exclusiveMinimum: 0, not: {const: 1}, default: 0.5, description: Friction of a surface in its sensitivity run (the model's is 1).}
+          friction_mu_range:
+            type: array
+            items: {type: number, minimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.05, 2.0]
+            description: A fitted friction coefficient outside this range is unphysical and its candidate rejected.
+          gain_tolerance: {type: number, exclusiveMinimum: 0, default: 0.05, description: "A sensor gain must come out the same inside every segment within this relative tolerance (a transducer does not know the surface)."}
+          profile_surfaces:
+            type: array
+            items: {type: string}
+            default: [ramp_plate]
+            description: "Surfaces whose road the pipeline modelled rather than measured (the ramps): each of their segments gets a height-profile candidate."
+          profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
+          profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
 
 $defs:
   trailer:

@@ -34,13 +34,14 @@ from roadtex.campaign.wft import WFT_CHANNELS
 from roadtex.site.instruments.wft import WftSensorSpec, record, write_wft_csv
 from roadtex.site.sections import TrailerBlock, build_site
 from roadtex.surface.grid import RoadGrid
-from roadtex.vehicle.road_surface import RoadSurface
+from roadtex.vehicle.road_surface import DEFAULT_MU, RoadSurface
 from roadtex.vehicle.runs import SimulationSettings, simulate_trailer
 from roadtex.vehicle.trailer import WHEELS, TrailerParams
 from roadtex.vehicle.tyre import TyreParams
 
 WFT_DIR = "wft"
 SECTION = "trailer_block"
+RAMP_SURFACE = "ramp_plate"
 # The floor under the right wheel is evaluated over its track plus this margin each side.
 _FLOOR_HALF_WIDTH_M = 0.2
 # The level extension before the section and after it, covered by the floor grid.
@@ -111,6 +112,12 @@ class MeasuredWorld:
     settings : SimulationSettings
     sensor : WftSensorSpec
     left_track_y_m : float
+    segments : list of Segment
+        The block's segments along x (floor, ramps, paving), for effects
+        confined to a surface.
+    seed : int
+        The campaign seed: a physical property an effect draws (the shape of
+        a hand-made ramp) comes from it, so it is the same in every repeat.
     true_processors, log_processors : list of callables
         ``f(series) -> series`` applied to the true series before the sensor,
         and to the log after it (in order).
@@ -123,6 +130,8 @@ class MeasuredWorld:
     settings: SimulationSettings
     sensor: WftSensorSpec
     left_track_y_m: float
+    segments: list = dataclasses.field(default_factory=list)
+    seed: int = 0
     true_processors: list = dataclasses.field(default_factory=list)
     log_processors: list = dataclasses.field(default_factory=list)
 
@@ -202,8 +211,76 @@ def _effect_tyre_calibration(world: MeasuredWorld, params: dict, rng: np.random.
     return {"factors": factors, **{k: getattr(world.tyre, k) for k in factors}}
 
 
+def _ramp_ranges(world: MeasuredWorld, name: str) -> list[tuple[float, float]]:
+    ramps = [(float(s.x_start_m), float(s.x_end_m)) for s in world.segments if s.surface == RAMP_SURFACE]
+    if not ramps:
+        raise ValueError(f"effect {name}: the measured world has no {RAMP_SURFACE!r} segment")
+    return ramps
+
+
+def ramp_unevenness_profile(x_m: np.ndarray, ramps: list[tuple[float, float]], rms_m: float,
+                            wavelengths_m: tuple[float, float], seed: int) -> np.ndarray:
+    """Height deviation of hand-made ramps from their plane along ``x_m``, m.
+
+    Each ramp gets its own sum of random-phase sinusoids with wavelengths
+    spread log-uniformly over ``wavelengths_m`` and equal amplitudes (a
+    trowelled plate's waviness), tapered by a half sine so the ramp still
+    meets the floor and the block, and scaled so the tapered profile's rms
+    over the ramp is ``rms_m``. Zero outside the ramps. Drawn from ``seed``
+    alone: the same physical ramps in every repeat.
+    """
+    x = np.asarray(x_m, dtype=np.float64)
+    out = np.zeros_like(x)
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7A4D]))
+    lo, hi = wavelengths_m
+    for x0, x1 in ramps:
+        n_modes = 24
+        lam = np.exp(rng.uniform(np.log(lo), np.log(hi), n_modes))
+        phase = rng.uniform(0, 2 * np.pi, n_modes)
+        xr = np.linspace(x0, x1, 2001)
+        def shape(xx):
+            u = np.clip((xx - x0) / (x1 - x0), 0.0, 1.0)
+            return np.sin(np.pi * u) * np.sum(np.cos(2 * np.pi * (xx - x0)[:, None] / lam + phase), axis=-1)
+        scale = rms_m / float(np.sqrt(np.mean(shape(xr) ** 2)))
+        inside = (x >= x0) & (x < x1)
+        out[inside] = scale * shape(x[inside])
+    return out
+
+
+def _effect_ramp_unevenness(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The hand-made ramp plates are wavy where the pipeline models them as planes (thesis's smooth ramps)."""
+    rms = float(params["rms_mm"]) * 1e-3
+    lo = float(params.get("min_wavelength_mm", 50.0)) * 1e-3
+    hi = float(params.get("max_wavelength_mm", 300.0)) * 1e-3
+    if not (math.isfinite(rms) and 0 < rms < 0.02 and 0 < lo < hi):
+        raise ValueError(f"effect ramp_unevenness: need 0 < rms_mm < 20 and 0 < min_wavelength_mm < "
+                         f"max_wavelength_mm, got {params!r}")
+    ramps = _ramp_ranges(world, "ramp_unevenness")
+    g = world.left_road.grid
+    x = g.x0 + g.dx * np.arange(g.z.shape[0])
+    dz = ramp_unevenness_profile(x, ramps, rms, (lo, hi), world.seed)
+    world.left_road = RoadSurface(dataclasses.replace(g, z=g.z + dz[:, None]), mu=world.left_road._mu_spec)
+    return {"rms_mm": rms * 1e3, "min_wavelength_mm": lo * 1e3, "max_wavelength_mm": hi * 1e3,
+            "ramps_m": [list(r) for r in ramps]}
+
+
+def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The painted ramp plates grip less (or more) than the paving and floor: one mu per surface."""
+    mu_ramp = float(params["mu"])
+    mu_rest = float(params.get("mu_elsewhere", DEFAULT_MU))
+    if not all(math.isfinite(m) and 0 < m < 3 for m in (mu_ramp, mu_rest)):
+        raise ValueError(f"effect ramp_friction: mu and mu_elsewhere must lie in (0, 3), got {params!r}")
+    # Points before the first start take its value: the floor's.
+    sections = [(world.left_road.x_range[0], mu_rest)]
+    for x0, x1 in sorted(_ramp_ranges(world, "ramp_friction")):
+        sections += [(x0, mu_ramp), (x1, mu_rest)]
+    world.left_road = RoadSurface(world.left_road.grid, mu=sections)
+    return {"mu": mu_ramp, "mu_elsewhere": mu_rest}
+
+
 EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect_wft_lag,
-                                "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration}
+                                "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration,
+                                "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction}
 
 
 def apply_effects(world: MeasuredWorld, effects: list, rng: np.random.Generator) -> list[dict]:
@@ -224,7 +301,7 @@ def apply_effects(world: MeasuredWorld, effects: list, rng: np.random.Generator)
     return applied
 
 
-def _true_roads(cfg: dict, left_y_m: float, track_m: float) -> tuple[RoadSurface, RoadSurface]:
+def _true_roads(cfg: dict, left_y_m: float, track_m: float) -> tuple[RoadSurface, RoadSurface, list]:
     site = build_site(cfg, int(cfg["seed"]))
     block = site[SECTION]
     if not isinstance(block, TrailerBlock):
@@ -238,7 +315,7 @@ def _true_roads(cfg: dict, left_y_m: float, track_m: float) -> tuple[RoadSurface
     yf = yc + np.arange(-_FLOOR_HALF_WIDTH_M, _FLOOR_HALF_WIDTH_M + 0.5 * step, step)
     zf = block.floor_texture.heights_grid(xf, yf, 2 * step)
     right = RoadSurface(RoadGrid(zf, step, step, float(xf[0]), float(yf[0]), None, {"surface": "floor", "truth": True}))
-    return left, right
+    return left, right, list(block.segments)
 
 
 def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
@@ -248,9 +325,10 @@ def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
     trailer = TrailerParams.from_config(cfg["trailer"])
     tyre = TyreParams.from_config({**cfg.get("tyre", {}), "resolution": w["tyre_resolution"]})
     left_y = float(w["track_y_sd_mm"]) * 1e-3 * float(rngs["track"].standard_normal())
-    left, right = _true_roads(cfg, left_y, trailer.track_m)
+    left, right, segments = _true_roads(cfg, left_y, trailer.track_m)
     settings = SimulationSettings(output_rate_Hz=float(w["simulation_rate_Hz"]))
-    world = MeasuredWorld(left, right, trailer, tyre, settings, WftSensorSpec.from_config(w["sensor"]), left_y)
+    world = MeasuredWorld(left, right, trailer, tyre, settings, WftSensorSpec.from_config(w["sensor"]), left_y,
+                          segments, int(cfg["seed"]))
     applied = apply_effects(world, list(w.get("effects", [])), rngs["effects"])
     return world, applied
 

@@ -1,0 +1,285 @@
+"""The macro diagnosis: measured trailer wheel forces against the baseline trailer simulation.
+
+Cases are the measured repeats (one per channel, :func:`roadtex.diagnosis.vehicle_cases.vehicle_case`),
+training or held out by repeat number. The candidates are linearised model
+extensions (:mod:`roadtex.vehicle.extension`): each has sensitivity runs, the
+baseline re-simulated with one term perturbed by a known amount, and its
+fitted coefficients say how much of each perturbation the measurement asks
+for:
+
+========================== ============================================== ===============================
+candidate                  extension                                      sensitivity runs
+========================== ============================================== ===============================
+``baseline_refit``         tyre parameters scaled (mis-calibration)       one per parameter
+``surface_friction[<s>]``  one mu on surface ``s`` (paving to ramp plate) one, mu set to the probe value
+``segment_profile[<s>]``   half-sine height series on the segments of     one per term and segment
+                           surface ``s`` the pipeline modelled (ramps)
+``sensor_gain``            the transducer reads ``g`` times the load      none
+========================== ============================================== ===============================
+
+A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
+``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``. The fitted
+extension of every accepted physical cause is turned back into a
+:class:`~roadtex.vehicle.extension.ModelExtension` (:func:`extended_model`),
+which the workflow re-simulates: that run is the "extended" column of
+Table 4.
+
+Nothing here knows the virtual site: it reads the runs' series and metadata
+(docs/formats.md) and the campaign's segments.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from roadtex.diagnosis.engine import Case, Gain, LinearisedRefit, diagnose
+from roadtex.diagnosis.vehicle_cases import vehicle_case
+
+__all__ = ["LinearisedCause", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
+           "sensitivity_runs"]
+
+CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
+
+
+def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
+    """Every sensitivity run of the macro diagnosis: name -> extension (as a dict).
+
+    Parameters
+    ----------
+    cfg : mapping
+        ``config["diagnosis"]["macro"]``.
+    segments : sequence of mapping
+        The trailer section's segments (campaign manifest).
+    """
+    out = {}
+    for param, factor in cfg["tyre_sensitivities"].items():
+        out[f"tyre-{param}"] = {"tyre_factors": {param: float(factor)}}
+    surfaces = {s["surface"] for s in segments}
+    for surface in cfg["friction_surfaces"]:
+        if surface not in surfaces:
+            raise ValueError(f"diagnosis.macro.friction_surfaces: {surface!r} is not a surface of the trailer "
+                             f"section (surfaces: {sorted(surfaces)})")
+        out[f"mu-{surface}"] = {"surface_mu": {surface: float(cfg["friction_probe_mu"])}}
+    probe = float(cfg["profile_probe_mm"]) * 1e-3
+    for seg in _profile_segments(cfg, segments):
+        for k in range(1, int(cfg["profile_terms"]) + 1):
+            a = [0.0] * int(cfg["profile_terms"])
+            a[k - 1] = probe
+            out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
+    return out
+
+
+def _profile_segments(cfg, segments):
+    return [s for s in segments if s["surface"] in set(cfg["profile_surfaces"])]
+
+
+class LinearisedCause(LinearisedRefit):
+    """A named cause whose extension is linear in sensitivity runs (see :class:`LinearisedRefit`)."""
+
+    is_baseline = False
+
+    def __init__(self, name: str, parameters: Sequence[str], signature: str, region: str | None = None,
+                 bounds: Mapping[str, tuple[float, float]] | None = None):
+        super().__init__(parameters, bounds)
+        self.name, self.signature, self.region = name, signature, region
+
+
+def _bounds(value_range, probe: float) -> tuple[float, float]:
+    """Coefficient range of ``value = 1 + a (probe - 1)`` for a value in ``value_range``."""
+    lo, hi = value_range
+    d = float(probe) - 1.0
+    return tuple(sorted(((lo - 1.0) / d, (hi - 1.0) / d)))
+
+
+def macro_candidates(cfg: Mapping, segments: Sequence[Mapping]) -> tuple[list, LinearisedRefit]:
+    """The named candidates and the baseline re-fit of the macro diagnosis."""
+    runs = sensitivity_runs(cfg, segments)
+    tyre = [n for n in runs if n.startswith("tyre-")]
+    baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
+                                      for n in tyre})
+    cands = [Gain(tolerance=float(cfg["gain_tolerance"]))]
+    for surface in cfg["friction_surfaces"]:
+        a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"])
+        cands.append(LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
+                                     "steps of Fx/Fy tied to the surface, repeatable", surface,
+                                     bounds={f"mu-{surface}": a_bounds}))
+    for surface in cfg["profile_surfaces"]:
+        names = [n for s in _profile_segments(cfg, segments) if s["surface"] == surface
+                 for n in runs if n.startswith(f"h-{s['name']}-")]
+        if names:
+            cands.append(LinearisedCause(f"segment_profile[{surface}]", names,
+                                         "residual confined to a modelled segment, broadband, repeatable", surface))
+    return cands, baseline
+
+
+def macro_cases(measured: Sequence[tuple[pd.DataFrame, Mapping]], baseline: tuple[pd.DataFrame, Mapping],
+                sensitivities: Mapping[str, pd.DataFrame], channel: str, training_repeats: int,
+                comparison: Mapping) -> list[Case]:
+    """One case per measured repeat for ``channel``; repeats ``<= training_repeats`` train."""
+    sim, sim_meta = baseline
+    cases = []
+    for series, meta in measured:
+        rep = int(meta["repeat"])
+        cases.append(vehicle_case(f"{meta['measurement']}:{channel}", series, meta, sim, sim_meta, channel,
+                                  training=rep <= training_repeats, step_m=float(comparison["step_mm"]) * 1e-3,
+                                  max_shift_m=float(comparison["max_shift_mm"]) * 1e-3,
+                                  exclude_start_m=float(comparison["exclude_start_m"]),
+                                  sensitivities=sensitivities))
+        cases[-1].meta["repeat"] = rep
+    if sum(not c.training for c in cases) < 2 or not any(c.training for c in cases):
+        raise ValueError(f"the macro diagnosis needs training repeats and at least two held-out repeats: "
+                         f"{len(cases)} repeats with training_repeats={training_repeats}")
+    return cases
+
+
+def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments) -> dict:
+    """A verdict's coefficients in physical units (factor, mu, heights)."""
+    p = verdict["params"]
+    name = verdict["name"]
+    out = {}
+    if name == "baseline_refit":
+        for run, ext in runs.items():
+            if run in p:
+                (param, factor), = ext["tyre_factors"].items()
+                out[param] = {"factor": 1.0 + p[run] * (factor - 1.0), "factor_se": abs(p[f"{run}_se"] * (factor - 1.0))}
+    elif name.startswith("surface_friction["):
+        surface = name[len("surface_friction["):-1]
+        run = f"mu-{surface}"
+        d = float(cfg["friction_probe_mu"]) - 1.0
+        out["mu"] = 1.0 + p[run] * d
+        out["mu_se"] = abs(p[f"{run}_se"] * d)
+    elif name.startswith("segment_profile["):
+        probe = float(cfg["profile_probe_mm"]) * 1e-3
+        coeffs, rms, n = {}, 0.0, 0
+        for seg in _profile_segments(cfg, segments):
+            a = [p.get(f"h-{seg['name']}-{k}", 0.0) * probe for k in range(1, int(cfg["profile_terms"]) + 1)]
+            coeffs[seg["name"]] = a
+            # The rms of a half-sine series over its segment: sqrt(sum a_k^2 / 2).
+            rms += 0.5 * sum(v * v for v in a)
+            n += 1
+        out["coefficients_m"] = coeffs
+        out["rms_mm"] = math.sqrt(rms / max(n, 1)) * 1e3
+    elif name == "sensor_gain":
+        out = {"gain": p["gain"], "gain_se": p["gain_se"]}
+    return out
+
+
+def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataFrame], segments, cfg: Mapping,
+                        comparison: Mapping, *, z: float, min_gain_pct: float, max_causes: int) -> dict:
+    """The diagnosis of every configured channel (see the module notes).
+
+    Returns
+    -------
+    dict
+        ``channels``: per channel the :func:`~roadtex.diagnosis.engine.diagnose`
+        result with each accepted cause's ``physical`` parameters;
+        ``extension``: the extended model (:func:`extended_model`);
+        ``sensor_gains``: accepted gains per channel.
+    """
+    runs = sensitivity_runs(cfg, segments)
+    missing = set(runs) - set(sensitivities)
+    if missing:
+        raise ValueError(f"sensitivity runs missing: {sorted(missing)}")
+    out = {"channels": {}, "training_repeats": int(cfg["training_repeats"])}
+    for channel in cfg["channels"]:
+        if channel not in CHANNELS:
+            raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")
+        cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison)
+        cands, base = macro_candidates(cfg, segments)
+        res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+        for v in res["accepted"]:
+            v["physical"] = _physical(v, cfg, runs, segments)
+        for v in res["rounds"]:
+            v["physical"] = _physical(v, cfg, runs, segments) if v["params"] else {}
+        res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
+                         "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
+        out["channels"][channel] = res
+    out["extension"], out["sensor_gains"] = extended_model(out["channels"], cfg)
+    return out
+
+
+def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict, dict]:
+    """The extended model of the accepted causes, and the accepted sensor gains per channel.
+
+    Geometry and the tyre re-fit come from the channel that sees heights
+    (``cfg["profile_channel"]``); a surface's friction from the channel where
+    its cause gained most; a sensor gain belongs to its own channel.
+    """
+    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}}
+    gains, best_mu = {}, {}
+    for channel, res in channels.items():
+        for v in res["accepted"]:
+            name, phys = v["name"], v["physical"]
+            if name == "sensor_gain":
+                gains[channel] = phys["gain"]
+            elif name.startswith("surface_friction["):
+                surface = name[len("surface_friction["):-1]
+                if surface not in best_mu or v["mean_gain_pct"] > best_mu[surface][0]:
+                    best_mu[surface] = (v["mean_gain_pct"], phys["mu"])
+            elif channel == cfg["profile_channel"]:
+                if name == "baseline_refit":
+                    ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
+                elif name.startswith("segment_profile["):
+                    ext["segment_harmonics"].update(phys["coefficients_m"])
+    ext["surface_mu"] = {s: mu for s, (_, mu) in best_mu.items()}
+    return ext, gains
+
+
+def apply_sensor_gains(series: pd.DataFrame, wheel: str, gains: Mapping[str, float]) -> pd.DataFrame:
+    """The series as the transducer would log it: ``<wheel>_<channel>`` times its accepted gain."""
+    if not gains:
+        return series
+    out = series.copy()
+    for channel, g in gains.items():
+        col = f"{wheel}_{channel}"
+        if col not in out.columns:
+            raise ValueError(f"sensor gain for {channel!r}: the series has no column {col!r}")
+        out[col] = out[col] * float(g)
+    return out
+
+
+def _plain(obj):
+    """JSON-ready: numpy scalars and arrays to Python, NaN and infinities to None."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+def report_json(report: Mapping) -> str:
+    """The report as strict JSON (NaN written as null)."""
+    return json.dumps(_plain(report), indent=1, sort_keys=True, allow_nan=False)
+
+
+REPORT_KEYS = ("channels", "extension", "sensor_gains", "training_repeats")
+
+
+def read_report(path) -> dict:
+    """A macro diagnosis report (``results/diagnosis/macro.json``), its top-level keys checked."""
+    from roadtex.errors import InputError
+
+    try:
+        with open(path) as fh:
+            report = json.load(fh)
+    except (OSError, json.JSONDecodeError) as err:
+        raise InputError(path, "", f"a JSON diagnosis report ({err})") from err
+    if not isinstance(report, dict):
+        raise InputError(path, "", "a JSON object")
+    for key in REPORT_KEYS:
+        if key not in report:
+            raise InputError(path, key, "present (a macro diagnosis report)")
+    return report

@@ -1,0 +1,135 @@
+"""Model extensions of a vehicle run: what the diagnosis adds to the baseline model.
+
+A :class:`ModelExtension` is a small, serialisable change of one run's model
+(JSON in ``results/diagnosis/``):
+
+- ``tyre_factors``: a tyre parameter scaled (a re-fit of the baseline, or the
+  perturbation of a sensitivity run);
+- ``surface_mu``: one friction coefficient per surface label of the section's
+  segments (a friction change from paving to ramp plate);
+- ``segment_harmonics``: a height change inside a segment as a half-sine
+  series ``dz(x) = sum_k a_k sin(k pi u)``, ``u = (x - x_start) / (x_end -
+  x_start)``, the same across the road's width; each term vanishes at both
+  ends, so the segment still meets its neighbours (a ramp that is not the
+  plane the ramp model made of it).
+
+The same object describes a sensitivity run (one term perturbed by a known
+amount) and the extended model the diagnosis fits (all terms at their
+fitted values), so both are simulated by one code path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.tyre import TyreParams
+
+__all__ = ["ModelExtension", "harmonic_profile", "mu_sections"]
+
+
+def harmonic_profile(x_m, x_start_m: float, x_end_m: float, coefficients_m) -> np.ndarray:
+    """``sum_k a_k sin(k pi u)`` on ``[x_start_m, x_end_m)``, zero outside, m."""
+    x = np.asarray(x_m, dtype=np.float64)
+    a = np.asarray(coefficients_m, dtype=np.float64)
+    out = np.zeros_like(x)
+    inside = (x >= x_start_m) & (x < x_end_m)
+    u = (x[inside] - x_start_m) / (x_end_m - x_start_m)
+    k = np.arange(1, a.size + 1)
+    out[inside] = np.sin(np.pi * np.outer(u, k)) @ a
+    return out
+
+
+def mu_sections(segments: list[dict], surface_mu: Mapping[str, float], default_mu: float) -> list[tuple[float, float]]:
+    """Along-track friction sections ``[(x_start_m, mu), ...]`` from the segments' surfaces."""
+    ordered = sorted(segments, key=lambda s: float(s["x_start_m"]))
+    out = []
+    for s in ordered:
+        mu = float(surface_mu.get(s["surface"], default_mu))
+        if out and math.isclose(out[-1][1], mu):
+            continue
+        out.append((float(s["x_start_m"]), mu))
+    # Past the last segment (the run's end margin) the floor's friction holds.
+    end = max(float(s["x_end_m"]) for s in ordered)
+    if not math.isclose(out[-1][1], default_mu):
+        out.append((end, float(default_mu)))
+    return out
+
+
+@dataclasses.dataclass
+class ModelExtension:
+    """A change of the baseline run's model (see the module notes).
+
+    Attributes
+    ----------
+    tyre_factors : dict
+        ``TyreParams`` field -> factor.
+    surface_mu : dict
+        Surface label -> friction coefficient (others keep the default).
+    segment_harmonics : dict
+        Segment name -> half-sine coefficients, m.
+    """
+
+    tyre_factors: dict = dataclasses.field(default_factory=dict)
+    surface_mu: dict = dataclasses.field(default_factory=dict)
+    segment_harmonics: dict = dataclasses.field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, d: Mapping | None, where: str = "extension") -> ModelExtension:
+        d = dict(d or {})
+        unknown = set(d) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"{where}: unknown keys {sorted(unknown)}; expected tyre_factors, surface_mu, "
+                             "segment_harmonics")
+        ext = cls(dict(d.get("tyre_factors") or {}), dict(d.get("surface_mu") or {}),
+                  {k: [float(a) for a in v] for k, v in (d.get("segment_harmonics") or {}).items()})
+        tyre_fields = {f.name for f in dataclasses.fields(TyreParams)}
+        for name, f in ext.tyre_factors.items():
+            if name not in tyre_fields:
+                raise ValueError(f"{where}.tyre_factors: {name!r} is not a tyre parameter")
+            if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+                raise ValueError(f"{where}.tyre_factors.{name}: expected a finite factor > 0, got {f!r}")
+        for surface, mu in ext.surface_mu.items():
+            if not (isinstance(mu, (int, float)) and math.isfinite(mu) and mu >= 0):
+                raise ValueError(f"{where}.surface_mu.{surface}: expected a finite mu >= 0, got {mu!r}")
+        for seg, a in ext.segment_harmonics.items():
+            if not a or not all(math.isfinite(v) and abs(v) < 0.05 for v in a):
+                raise ValueError(f"{where}.segment_harmonics.{seg}: expected finite coefficients under 0.05 m")
+        return ext
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @property
+    def empty(self) -> bool:
+        return not (self.tyre_factors or self.surface_mu or self.segment_harmonics)
+
+    def tyre(self, params: TyreParams) -> TyreParams:
+        return dataclasses.replace(params, **{k: getattr(params, k) * float(f) for k, f in self.tyre_factors.items()})
+
+    def grid(self, grid: RoadGrid, segments: list[dict]) -> RoadGrid:
+        """The grid with the segments' height changes added (all across its width)."""
+        if not self.segment_harmonics:
+            return grid
+        by_name = {s["name"]: s for s in segments}
+        dz = np.zeros(grid.z.shape[0])
+        for name, a in self.segment_harmonics.items():
+            if name not in by_name:
+                raise ValueError(f"extension: no segment {name!r} in the section (segments: {sorted(by_name)})")
+            s = by_name[name]
+            dz += harmonic_profile(grid.x, float(s["x_start_m"]), float(s["x_end_m"]), a)
+        return grid.with_z(grid.z + dz[:, None])
+
+    def mu(self, segments: list[dict], default_mu: float):
+        """The road's friction: a number when no surface has its own."""
+        if not self.surface_mu:
+            return default_mu
+        known = {s["surface"] for s in segments}
+        missing = set(self.surface_mu) - known
+        if missing:
+            raise ValueError(f"extension: surfaces {sorted(missing)} are not in the section (surfaces: {sorted(known)})")
+        return mu_sections(segments, self.surface_mu, default_mu)
