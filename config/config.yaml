@@ -227,7 +227,7 @@ diagnosis:
     friction_surfaces: [ramp_plate]
     friction_probe_mu: 0.5
     friction_mu_range: [0.05, 2.0]
-    gain_tolerance: 0.05
+    gain_segment_ratio: 2.0
     profile_surfaces: [ramp_plate]
     profile_terms: 8
     profile_probe_mm: 1.0

@@ -219,20 +219,38 @@ class LinearisedRefit(Candidate):
 class Gain(Candidate):
     """A transducer channel reading ``gain`` times the load (calibration error of the sensor).
 
-    Signature check: the gain fitted inside each segment (training cases, labels
-    with at least ``min_samples``) must agree with the global gain within
-    ``tolerance`` (relative): a transducer does not know which surface it is on.
+    Signature check: the departure from 1 of the gain fitted inside each
+    segment (training cases, labels with at least ``min_samples``), of the
+    gain of the mean-removed signals and of the gain of the runs' mean loads
+    must each lie within a factor ``ratio`` of the global gain's departure, on
+    the same side: a transducer does not know which surface it is on and
+    scales the static load as it scales the fluctuation, while model-form
+    error confined to a segment, or in the dynamic amplitude only, makes these
+    gains disagree.
     """
 
     name = "sensor_gain"
     signature = "residual proportional to the prediction, no offset, the same gain in every segment"
 
-    def __init__(self, tolerance: float = 0.05, min_samples: int = 100):
-        self.tolerance, self.min_samples = float(tolerance), int(min_samples)
+    def __init__(self, ratio: float = 2.0, min_samples: int = 100):
+        if not ratio > 1:
+            raise ValueError(f"ratio must be > 1, got {ratio!r}")
+        self.ratio, self.min_samples = float(ratio), int(min_samples)
 
     def fit(self, cases):
         g, se = _scale(*_pooled(cases))
         out = {"gain": g, "gain_se": se}
+        # A transducer scales the static load and the fluctuation alike; a model whose dynamic
+        # amplitude is off (a rougher simulated road) changes only the fluctuation.
+        means_m, means_p, fl_m, fl_p = [], [], [], []
+        for c in cases:
+            m, p = _pooled([c])
+            means_m.append(m.mean())
+            means_p.append(p.mean())
+            fl_m.append(m - m.mean())
+            fl_p.append(p - p.mean())
+        out["gain[fluctuation]"] = _scale(np.concatenate(fl_m), np.concatenate(fl_p))[0]
+        out["gain[static]"] = _scale(np.asarray(means_m), np.asarray(means_p))[0]
         labels = sorted({str(v) for c in cases if c.labels is not None for v in np.unique(c.labels)} - {""})
         for lab in labels:
             try:
@@ -244,8 +262,11 @@ class Gain(Candidate):
         return out
 
     def check(self, cases, params):
+        d = params["gain"] - 1.0
         g = params["gain"]
-        off = {k: v for k, v in params.items() if k.startswith("gain[") and abs(v - g) > self.tolerance * abs(g)}
+        off = {k: v for k, v in params.items()
+               if k.startswith("gain[") and not (d / self.ratio <= v - 1.0 <= d * self.ratio
+                                                  or d * self.ratio <= v - 1.0 <= d / self.ratio)}
         if off:
             return (f"the gain differs between segments ({', '.join(f'{k} {v:.3g}' for k, v in off.items())} "
                     f"against {g:.3g}): not a sensor gain")

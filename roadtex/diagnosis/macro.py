@@ -102,7 +102,7 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping]) -> tuple[list, L
     tyre = [n for n in runs if n.startswith("tyre-")]
     baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
                                       for n in tyre})
-    cands = [Gain(tolerance=float(cfg["gain_tolerance"]))]
+    cands = [Gain(ratio=float(cfg["gain_segment_ratio"]))]
     for surface in cfg["friction_surfaces"]:
         a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"])
         cands.append(LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],

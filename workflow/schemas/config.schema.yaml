@@ -632,7 +632,7 @@ properties:
             maxItems: 2
             default: [0.05, 2.0]
             description: A fitted friction coefficient outside this range is unphysical and its candidate rejected.
-          gain_tolerance: {type: number, exclusiveMinimum: 0, default: 0.05, description: "A sensor gain must come out the same inside every segment within this relative tolerance (a transducer does not know the surface)."}
+          gain_segment_ratio: {type: number, exclusiveMinimum: 1, default: 2.0, description: "A sensor gain's departure from 1 fitted inside each segment must lie within this factor of the global departure, on the same side (a transducer does not know the surface it is on)."}
           profile_surfaces:
             type: array
             items: {type: string}

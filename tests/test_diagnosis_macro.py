@@ -1,0 +1,252 @@
+"""The macro diagnosis: model extensions, measured-world ramp effects, cases from runs and the candidates.
+
+The end-to-end runs over simulated trailers are the workflow's (results/diagnosis/macro.json);
+here the runs are synthetic series whose sensitivities are known, so every
+verdict has an exact expectation.
+"""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from roadtex.diagnosis.macro import (
+    apply_sensor_gains,
+    macro_candidates,
+    read_report,
+    report_json,
+    run_macro_diagnosis,
+    sensitivity_runs,
+)
+from roadtex.errors import InputError
+from roadtex.surface.grid import RoadGrid
+from roadtex.tables.diagnosis_tables import macro_table
+from roadtex.vehicle.extension import ModelExtension, harmonic_profile, mu_sections
+
+SEGMENTS = [
+    {"name": "approach", "surface": "floor", "x_start_m": 0.0, "x_end_m": 0.3},
+    {"name": "on_ramp", "surface": "ramp_plate", "x_start_m": 0.3, "x_end_m": 0.7},
+    {"name": "block", "surface": "granite_paving_replica", "x_start_m": 0.7, "x_end_m": 1.7},
+    {"name": "off_ramp", "surface": "ramp_plate", "x_start_m": 1.7, "x_end_m": 2.1},
+    {"name": "exit", "surface": "floor", "x_start_m": 2.1, "x_end_m": 2.4},
+]
+CFG = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
+       "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
+       "profile_surfaces": ["ramp_plate"], "profile_terms": 3, "profile_probe_mm": 1.0, "training_repeats": 2,
+       "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
+COMP = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
+
+
+# ----------------------------------------------------------------------------- extensions
+
+def test_harmonic_profile_vanishes_at_the_segment_ends_and_has_the_series_rms():
+    x = np.linspace(0.0, 1.0, 200001)
+    a = [0.002, -0.001, 0.0005]
+    z = harmonic_profile(x, 0.2, 0.6, a)
+    assert z[x < 0.2].max() == 0 and z[x >= 0.6].max() == 0
+    assert abs(harmonic_profile(np.array([0.2 + 1e-9, 0.6 - 1e-9]), 0.2, 0.6, a)).max() < 1e-10
+    inside = (x >= 0.2) & (x < 0.6)
+    # Half-sines are orthogonal on the segment: rms = sqrt(sum a_k^2 / 2).
+    assert math.isclose(np.sqrt(np.mean(z[inside] ** 2)), math.sqrt(sum(v * v for v in a) / 2), rel_tol=1e-4)
+
+
+def test_extension_edits_the_grid_friction_and_tyre_and_validates():
+    grid = RoadGrid(np.zeros((2401, 3)), 1e-3, 0.1, 0.0, -0.1)
+    ext = ModelExtension.from_dict({"segment_harmonics": {"on_ramp": [0.001]}, "surface_mu": {"ramp_plate": 0.4},
+                                    "tyre_factors": {"vertical_stiffness_N_per_m": 1.2}})
+    z = ext.grid(grid, SEGMENTS).z
+    assert math.isclose(z[500, 0], 0.001, rel_tol=1e-9) and np.all(z[500] == z[500, 0]) and z[1000, 1] == 0
+    assert ext.mu(SEGMENTS, 1.0) == [(0.0, 1.0), (0.3, 0.4), (0.7, 1.0), (1.7, 0.4), (2.1, 1.0)]
+    assert mu_sections(SEGMENTS, {"floor": 0.8}, 1.0) == [(0.0, 0.8), (0.3, 1.0), (2.1, 0.8), (2.4, 1.0)]
+    from roadtex.vehicle.tyre import TyreParams
+    p = TyreParams()
+    assert math.isclose(ext.tyre(p).vertical_stiffness_N_per_m, 1.2 * p.vertical_stiffness_N_per_m)
+    assert ModelExtension.from_dict(None).empty
+    for bad, msg in (({"tyre": {}}, "unknown keys"), ({"tyre_factors": {"stiffness": 1.1}}, "not a tyre parameter"),
+                     ({"tyre_factors": {"vertical_stiffness_N_per_m": -1}}, "factor > 0"),
+                     ({"surface_mu": {"ramp_plate": float("nan")}}, "mu >= 0"),
+                     ({"segment_harmonics": {"on_ramp": [0.2]}}, "under 0.05 m")):
+        with pytest.raises(ValueError, match=msg):
+            ModelExtension.from_dict(bad)
+    with pytest.raises(ValueError, match="no segment 'ramp'"):
+        ModelExtension.from_dict({"segment_harmonics": {"ramp": [0.001]}}).grid(grid, SEGMENTS)
+    with pytest.raises(ValueError, match="not in the section"):
+        ModelExtension.from_dict({"surface_mu": {"ice": 0.1}}).mu(SEGMENTS, 1.0)
+
+
+def test_sensitivity_runs_are_named_for_what_they_perturb():
+    runs = sensitivity_runs(CFG, SEGMENTS)
+    assert sorted(runs) == sorted(["tyre-vertical_stiffness_N_per_m", "mu-ramp_plate"] +
+                                  [f"h-{s}-{k}" for s in ("on_ramp", "off_ramp") for k in (1, 2, 3)])
+    assert runs["h-off_ramp-2"] == {"segment_harmonics": {"off_ramp": [0.0, 0.001, 0.0]}}
+    with pytest.raises(ValueError, match="'ice' is not a surface"):
+        sensitivity_runs({**CFG, "friction_surfaces": ["ice"]}, SEGMENTS)
+
+
+# ----------------------------------------------------------------------------- measured-world effects
+
+def test_ramp_unevenness_is_the_same_physical_ramp_in_every_repeat():
+    from roadtex.site.instruments.trailer_runs import ramp_unevenness_profile
+    x = np.arange(0.0, 2.4, 1e-4)
+    ramps = [(0.3, 0.7), (1.7, 2.1)]
+    dz = ramp_unevenness_profile(x, ramps, 1.5e-3, (0.12, 0.5), seed=7)
+    for x0, x1 in ramps:
+        inside = (x >= x0) & (x < x1)
+        assert math.isclose(np.sqrt(np.mean(dz[inside] ** 2)), 1.5e-3, rel_tol=0.01)
+    assert np.all(dz[(x < 0.3) | ((x >= 0.7) & (x < 1.7)) | (x >= 2.1)] == 0)
+    np.testing.assert_array_equal(dz, ramp_unevenness_profile(x, ramps, 1.5e-3, (0.12, 0.5), seed=7))
+    assert not np.allclose(dz, ramp_unevenness_profile(x, ramps, 1.5e-3, (0.12, 0.5), seed=8))
+
+
+# ----------------------------------------------------------------------------- synthetic runs
+
+def _smooth(rng, x, scale, corr_m=0.05):
+    n = x.size
+    w = rng.standard_normal(n)
+    k = np.exp(-0.5 * (np.arange(-int(3 * corr_m / 1e-3), int(3 * corr_m / 1e-3) + 1) * 1e-3 / corr_m) ** 2)
+    out = np.convolve(w, k / np.sqrt((k * k).sum()), mode="same")
+    return scale * out
+
+
+def _world(seed=0):
+    """Baseline, sensitivity runs (known responses) and a measured-run factory."""
+    rng = np.random.default_rng(seed)
+    x = np.arange(-0.5, 2.4, 1e-3)
+    labels = {s["name"]: (x >= s["x_start_m"]) & (x < s["x_end_m"]) for s in SEGMENTS}
+    fz = 3900 + _smooth(rng, x, 250.0)
+    fy = 100 + _smooth(rng, x, 60.0)
+    sens = {"tyre-vertical_stiffness_N_per_m": {"fz_N": 0.08 * (fz - 3900), "fy_N": 0.02 * (fy - 100)}}
+    ramp = labels["on_ramp"] | labels["off_ramp"]
+    sens["mu-ramp_plate"] = {"fz_N": np.zeros_like(x), "fy_N": np.where(ramp, -25.0, 0.0)}
+    for seg in ("on_ramp", "off_ramp"):
+        s = next(s for s in SEGMENTS if s["name"] == seg)
+        for k in (1, 2, 3):
+            shape = harmonic_profile(x, s["x_start_m"], s["x_end_m"], [0.0] * (k - 1) + [1.0])
+            sens[f"h-{seg}-{k}"] = {"fz_N": 180.0 * shape, "fy_N": 8.0 * shape}
+    base = {"fz_N": fz, "fy_N": fy}
+
+    def series(chans, dx=0.0):
+        d = {"distance_m": x + dx}
+        for ch in ("fx_N", "fz_N", "fy_N", "mx_N_m", "my_N_m", "mz_N_m"):
+            d[f"left_{ch}"] = chans.get(ch, np.zeros_like(x))
+        return pd.DataFrame(d)
+
+    baseline = (series(base), {"measured_wheel": "left", "segments": SEGMENTS, "speed_kmh": 5.0})
+    sensitivities = {n: series({ch: base[ch] + v[ch] for ch in base}) for n, v in sens.items()}
+
+    def measured(effects: dict, n=4, noise_N=5.0, gains=None):
+        out = []
+        for r in range(1, n + 1):
+            chans = {ch: base[ch] + sum(a * sens[name][ch] for name, a in effects.items()) for ch in base}
+            for ch, g in (gains or {}).items():
+                chans[ch] = g(x) * chans[ch]
+            chans = {ch: v + noise_N * rng.standard_normal(x.size) for ch, v in chans.items()}
+            # The light gate's start error: the log's distances are off by up to 2 cm.
+            shift = rng.uniform(-0.02, 0.02)
+            out.append((series(chans, dx=shift),
+                        {"measured_wheel": "left", "speed_kmh": 5.0, "repeat": r, "measurement": f"wft_r{r}"}))
+        return out
+
+    return baseline, sensitivities, measured
+
+
+def _diagnose(baseline, sens, measured, cfg=CFG):
+    return run_macro_diagnosis(measured, baseline, sens, SEGMENTS, cfg, COMP, z=2.33, min_gain_pct=0.2,
+                               max_causes=4)
+
+
+def test_noise_alone_claims_nothing():
+    baseline, sens, measured = _world(1)
+    rep = _diagnose(baseline, sens, measured({}))
+    for ch, res in rep["channels"].items():
+        assert res["accepted"] == [], (ch, res["accepted"])
+        # Nothing applied: the held-out error is where it started. (The residual is not white: the logs'
+        # noise is interpolated onto the comparison grid, which correlates neighbours.)
+        assert res["error_after_pct"] == res["error_before_pct"]
+    assert ModelExtension.from_dict(rep["extension"]).empty and rep["sensor_gains"] == {}
+
+
+def test_a_ramp_profile_is_found_first_with_its_height_and_becomes_the_extension():
+    baseline, sens, measured = _world(2)
+    a = {"h-on_ramp-1": 1.5, "h-on_ramp-3": -0.8, "h-off_ramp-2": 1.1}
+    rep = _diagnose(baseline, sens, measured(a))
+    fz = rep["channels"]["fz_N"]
+    first = fz["accepted"][0]
+    assert first["name"] == "segment_profile[ramp_plate]"
+    true_rms = math.sqrt((1.5 ** 2 + 0.8 ** 2 + 1.1 ** 2) / 2 / 2)
+    assert abs(first["physical"]["rms_mm"] - true_rms) < 0.25 * true_rms
+    assert first["region_error_after_pct"] < first["region_error_before_pct"]
+    assert fz["error_after_pct"] < fz["error_before_pct"]
+    coeffs = rep["extension"]["segment_harmonics"]
+    assert math.isclose(coeffs["on_ramp"][0], 1.5e-3, rel_tol=0.05) and abs(coeffs["off_ramp"][0]) < 1e-4
+
+
+def test_a_friction_change_is_found_with_its_mu_and_an_unphysical_one_is_rejected():
+    baseline, sens, measured = _world(3)
+    # a = 0.8 of the probe's change 1 -> 0.5: mu = 0.6 on the ramp plate.
+    rep = _diagnose(baseline, sens, measured({"mu-ramp_plate": 0.8}))
+    fy = rep["channels"]["fy_N"]
+    assert fy["accepted"][0]["name"] == "surface_friction[ramp_plate]"
+    assert abs(fy["accepted"][0]["physical"]["mu"] - 0.6) < 0.25 * 0.6
+    assert math.isclose(rep["extension"]["surface_mu"]["ramp_plate"], 0.6, rel_tol=0.1)
+    # a = -4: mu = 3, which no plate has: the same residual gains but is not a friction change.
+    rep = _diagnose(baseline, sens, measured({"mu-ramp_plate": -4.0}))
+    verdict = next(v for v in rep["channels"]["fy_N"]["rounds"] if v["name"] == "surface_friction[ramp_plate]")
+    assert verdict["mean_gain_pct"] > 1 and not verdict["passed"] and "unphysical" in verdict["reason"]
+    assert rep["extension"]["surface_mu"].get("ramp_plate", 1.0) < 2.0
+
+
+def test_a_sensor_gain_is_found_but_a_gain_confined_to_one_segment_is_not_a_sensor_gain():
+    baseline, sens, measured = _world(4)
+    rep = _diagnose(baseline, sens, measured({}, gains={"fz_N": lambda x: np.full_like(x, 1.04)}))
+    fz = rep["channels"]["fz_N"]
+    assert fz["accepted"][0]["name"] == "sensor_gain"
+    assert abs(fz["accepted"][0]["physical"]["gain"] - 1.04) < 0.25 * 0.04
+    assert rep["sensor_gains"]["fz_N"] == pytest.approx(1.04, abs=0.01)
+    rep = _diagnose(baseline, sens, measured({}, gains={"fz_N": lambda x: np.where((x > 0.7) & (x < 1.7), 1.08, 1.0)}))
+    verdict = next(v for v in rep["channels"]["fz_N"]["rounds"] if v["name"] == "sensor_gain" and v["round"] == 0)
+    assert not verdict["passed"] and "differs between segments" in verdict["reason"]
+    assert "fz_N" not in rep["sensor_gains"]
+
+
+def test_a_tyre_mis_calibration_goes_to_the_baseline_refit():
+    baseline, sens, measured = _world(5)
+    rep = _diagnose(baseline, sens, measured({"tyre-vertical_stiffness_N_per_m": 2.0}))
+    first = rep["channels"]["fz_N"]["accepted"][0]
+    assert first["name"] == "baseline_refit"
+    # a = 2 of a 10 % probe: the tyre is 20 % stiffer.
+    assert abs(first["physical"]["vertical_stiffness_N_per_m"]["factor"] - 1.2) < 0.25 * 0.2
+    assert rep["extension"]["tyre_factors"]["vertical_stiffness_N_per_m"] == pytest.approx(1.2, abs=0.02)
+
+
+def test_the_report_round_trips_as_strict_json_and_tabulates(tmp_path):
+    baseline, sens, measured = _world(6)
+    rep = _diagnose(baseline, sens, measured({"h-on_ramp-2": 1.0}))
+    path = tmp_path / "macro.json"
+    path.write_text(report_json(rep))
+    back = read_report(path)
+    assert back["channels"]["fz_N"]["accepted"][0]["name"] == "segment_profile[ramp_plate]"
+    table = macro_table(back)
+    assert set(table["channel"]) == {"fz_N", "fy_N"} and table["accepted"].sum() >= 1
+    assert {"mean_gain_pct", "gain_se_pct", "heldout_before_pct", "heldout_after_pct", "main_parameter"} <= set(table)
+    (tmp_path / "bad.json").write_text(json.dumps({"channels": {}}))
+    with pytest.raises(InputError, match="bad.json: extension"):
+        read_report(tmp_path / "bad.json")
+    (tmp_path / "nan.json").write_text("{")
+    with pytest.raises(InputError, match="nan.json"):
+        read_report(tmp_path / "nan.json")
+
+
+def test_too_few_held_out_repeats_is_an_error_and_gains_apply_to_the_measured_wheel():
+    baseline, sens, measured = _world(7)
+    with pytest.raises(ValueError, match="at least two held-out repeats"):
+        _diagnose(baseline, sens, measured({}, n=3))
+    s = apply_sensor_gains(baseline[0], "left", {"fz_N": 1.1})
+    np.testing.assert_allclose(s["left_fz_N"], 1.1 * baseline[0]["left_fz_N"])
+    with pytest.raises(ValueError, match="no column 'right_fz_N'"):
+        apply_sensor_gains(baseline[0], "right", {"fz_N": 1.1})
+    cands, base = macro_candidates(CFG, SEGMENTS)
+    assert [c.name for c in cands] == ["sensor_gain", "surface_friction[ramp_plate]", "segment_profile[ramp_plate]"]
+    assert base.parameters == ["tyre-vertical_stiffness_N_per_m"]
