@@ -292,7 +292,11 @@ def test_adding_a_speed_leaves_existing_runs_unchanged(generated, tmp_path):
 
 def test_truth_records_the_configured_effects(generated):
     root = generated[1]
-    assert yaml.safe_load((root / TRUTH_DIR / generate.EFFECTS_FILE).read_text()) == {"macro": [], "micro": []}
+    # The default campaign's macro effects are the thesis's named causes of the trailer's errors.
+    recorded = yaml.safe_load((root / TRUTH_DIR / generate.EFFECTS_FILE).read_text())
+    assert recorded["micro"] == []
+    assert [e["name"] for e in recorded["macro"]] == [e["name"] for e in CFG["wft"]["effects"]]
+    assert all(e["instrument"] == "wheel_force_transducer" for e in recorded["macro"])
     cfg = copy.deepcopy(CFG)
     cfg["wft"]["effects"] = [{"name": "wft_lag", "lag_s": 0.004}]
     assert generate.configured_effects(cfg)["macro"] == [

@@ -104,7 +104,7 @@ def _small_site():
     cfg = copy.deepcopy(CONFIG["campaign"])
     cfg["seed"] = 11
     cfg["trailer_block"].update(width_m=0.3, block_length_m=0.2, block_height_mm=20, approach_m=0.1)
-    cfg["wft"].update(repeats=1, tyre_resolution="half", start_x_m=-0.2, end_margin_m=0.1)
+    cfg["wft"].update(repeats=1, tyre_resolution="half", start_x_m=-0.2, end_margin_m=0.1, effects=[])
     return cfg
 
 

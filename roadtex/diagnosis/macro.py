@@ -169,6 +169,24 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
     return out
 
 
+def _covered(cases, segments, cfg):
+    """The segments whose height profile every case sees whole, and the names of those it does not.
+
+    A run that ends part-way down a ramp leaves the half-sine terms of that
+    ramp without the data that tells them apart: their fit is noise.
+    """
+    lo = max(float(c.meta["distance_m"][0]) for c in cases)
+    hi = min(float(c.meta["distance_m"][-1]) for c in cases)
+    profiled = {s["name"] for s in _profile_segments(cfg, segments)}
+    keep, dropped = [], []
+    for s in segments:
+        if s["name"] in profiled and not (float(s["x_start_m"]) >= lo and float(s["x_end_m"]) <= hi):
+            dropped.append(s["name"])
+        else:
+            keep.append(s)
+    return keep, dropped
+
+
 def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataFrame], segments, cfg: Mapping,
                         comparison: Mapping, *, z: float, min_gain_pct: float, max_causes: int) -> dict:
     """The diagnosis of every configured channel (see the module notes).
@@ -179,7 +197,8 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         ``channels``: per channel the :func:`~roadtex.diagnosis.engine.diagnose`
         result with each accepted cause's ``physical`` parameters;
         ``extension``: the extended model (:func:`extended_model`);
-        ``sensor_gains``: accepted gains per channel.
+        ``sensor_gains``: accepted gains per channel; ``uncovered_segments``:
+        modelled segments the runs do not cover whole (no profile candidate).
     """
     runs = sensitivity_runs(cfg, segments)
     missing = set(runs) - set(sensitivities)
@@ -190,12 +209,14 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         if channel not in CHANNELS:
             raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")
         cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison)
-        cands, base = macro_candidates(cfg, segments)
+        usable, uncovered = _covered(cases, segments, cfg)
+        out["uncovered_segments"] = uncovered
+        cands, base = macro_candidates(cfg, usable)
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         for v in res["accepted"]:
-            v["physical"] = _physical(v, cfg, runs, segments)
+            v["physical"] = _physical(v, cfg, runs, usable)
         for v in res["rounds"]:
-            v["physical"] = _physical(v, cfg, runs, segments) if v["params"] else {}
+            v["physical"] = _physical(v, cfg, runs, usable) if v["params"] else {}
         res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
                          "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
         out["channels"][channel] = res

@@ -1,72 +1,71 @@
 # Diagnosis stage (docs/diagnosis.md): sensitivity runs of the trailer's baseline
 # model (one job each), the macro diagnosis of the measured wheel forces and the
 # extended model's re-simulation.
+# Only when the campaign has what the diagnosis needs (common.smk, _macro_plan).
+if MACRO_PLAN is not None:
 
+    rule diagnosis_sensitivity:
+        input:
+            manifest=MANIFEST,
+            grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
+        output:
+            series="results/diagnosis/macro/sensitivity/{run}/series.parquet",
+            meta="results/diagnosis/macro/sensitivity/{run}/run.json",
+        log:
+            "results/logs/diagnosis_sensitivity/{run}.log",
+        benchmark:
+            "results/benchmarks/diagnosis_sensitivity/{run}.tsv"
+        params:
+            extension=lambda w: MACRO_PLAN["runs"][w.run],
+            section=TRAILER_SECTION,
+            vehicle=VEHICLE,
+            speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
+            tyre=DIAG_MACRO["tyre_resolution"],
+            res=lambda w: float(MACRO_PLAN["res"]),
+        script:
+            "../../scripts/simulate_extension.py"
 
-rule diagnosis_sensitivity:
-    input:
-        manifest=MANIFEST,
-        grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
-    output:
-        series="results/diagnosis/macro/sensitivity/{run}/series.parquet",
-        meta="results/diagnosis/macro/sensitivity/{run}/run.json",
-    log:
-        "results/logs/diagnosis_sensitivity/{run}.log",
-    benchmark:
-        "results/benchmarks/diagnosis_sensitivity/{run}.tsv"
-    params:
-        extension=lambda w: MACRO_PLAN["runs"][w.run],
-        section=TRAILER_SECTION,
-        vehicle=VEHICLE,
-        speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
-        tyre=DIAG_MACRO["tyre_resolution"],
-        res=lambda w: float(MACRO_PLAN["res"]),
-    script:
-        "../../scripts/simulate_extension.py"
+    rule diagnose_macro:
+        input:
+            baseline=lambda w: [
+                f"{MACRO_PLAN['baseline']}/{f}" for f in ("series.parquet", "run.json")
+            ],
+            measured=measured_run_files(),
+            sensitivities=macro_sensitivity_files(),
+        output:
+            report="results/diagnosis/macro.json",
+            csv="results/tables/diagnosis_macro.csv",
+            md="results/tables/diagnosis_macro.md",
+        log:
+            "results/logs/diagnose_macro.log",
+        benchmark:
+            "results/benchmarks/diagnose_macro.tsv"
+        params:
+            macro=DIAG_MACRO,
+            comparison=VEHICLE["comparison"],
+            z=DIAGNOSIS["significance_z"],
+            min_gain_pct=DIAGNOSIS["min_gain_pct"],
+            max_causes=DIAGNOSIS["max_causes"],
+        script:
+            "../../scripts/diagnose_macro.py"
 
-
-rule diagnose_macro:
-    input:
-        baseline=lambda w: [
-            f"{MACRO_PLAN['baseline']}/{f}" for f in ("series.parquet", "run.json")
-        ],
-        measured=measured_run_files(),
-        sensitivities=macro_sensitivity_files(),
-    output:
-        report="results/diagnosis/macro.json",
-        csv="results/tables/diagnosis_macro.csv",
-        md="results/tables/diagnosis_macro.md",
-    log:
-        "results/logs/diagnose_macro.log",
-    benchmark:
-        "results/benchmarks/diagnose_macro.tsv"
-    params:
-        macro=DIAG_MACRO,
-        comparison=VEHICLE["comparison"],
-        z=DIAGNOSIS["significance_z"],
-        min_gain_pct=DIAGNOSIS["min_gain_pct"],
-        max_causes=DIAGNOSIS["max_causes"],
-    script:
-        "../../scripts/diagnose_macro.py"
-
-
-rule simulate_extended:
-    input:
-        manifest=MANIFEST,
-        grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
-        diagnosis="results/diagnosis/macro.json",
-    output:
-        series="results/diagnosis/macro/extended/series.parquet",
-        meta="results/diagnosis/macro/extended/run.json",
-    log:
-        "results/logs/simulate_extended.log",
-    benchmark:
-        "results/benchmarks/simulate_extended.tsv"
-    params:
-        section=TRAILER_SECTION,
-        vehicle=VEHICLE,
-        speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
-        tyre=DIAG_MACRO["tyre_resolution"],
-        res=lambda w: float(MACRO_PLAN["res"]),
-    script:
-        "../../scripts/simulate_extension.py"
+    rule simulate_extended:
+        input:
+            manifest=MANIFEST,
+            grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
+            diagnosis="results/diagnosis/macro.json",
+        output:
+            series="results/diagnosis/macro/extended/series.parquet",
+            meta="results/diagnosis/macro/extended/run.json",
+        log:
+            "results/logs/simulate_extended.log",
+        benchmark:
+            "results/benchmarks/simulate_extended.tsv"
+        params:
+            section=TRAILER_SECTION,
+            vehicle=VEHICLE,
+            speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
+            tyre=DIAG_MACRO["tyre_resolution"],
+            res=lambda w: float(MACRO_PLAN["res"]),
+        script:
+            "../../scripts/simulate_extension.py"

@@ -333,11 +333,11 @@ def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
     return world, applied
 
 
-def write_run(cfg: dict, repeat: int, out: Path, progress=None) -> None:
-    """Simulate, record and write one repeat: the log and its truth record."""
+def record_run(cfg: dict, repeat: int, progress=None) -> tuple[pd.DataFrame, pd.DataFrame, MeasuredWorld, list, dict]:
+    """Simulate and record one repeat: ``(log, true series, world, effects applied, simulation metadata)``."""
     w = cfg["wft"]
     world, applied = measured_world(cfg, repeat)
-    true_start, mark = _start_mark(cfg, repeat)
+    true_start, _ = _start_mark(cfg, repeat)
     end = world.left_road.x_range[1] - float(w["end_margin_m"])
     series, meta = simulate_trailer(world.left_road, world.right_road, world.trailer, world.tyre, float(w["speed_kmh"]),
                                     world.settings, true_start, end, world.left_track_y_m, progress=progress)
@@ -348,6 +348,13 @@ def write_run(cfg: dict, repeat: int, out: Path, progress=None) -> None:
     log = record(series, list(WHEELS), world.sensor, _streams(int(cfg["seed"]), repeat)["sensor"])
     for f in world.log_processors:
         log = f(log)
+    return log, series, world, applied, meta
+
+
+def write_run(cfg: dict, repeat: int, out: Path, progress=None) -> None:
+    """Simulate, record and write one repeat: the log and its truth record."""
+    log, series, world, applied, meta = record_run(cfg, repeat, progress)
+    true_start, mark = _start_mark(cfg, repeat)
     rid = run_id(cfg, repeat)
     (out / WFT_DIR).mkdir(parents=True, exist_ok=True)
     write_wft_csv(log, out / log_file(cfg, repeat))

@@ -1,0 +1,159 @@
+"""Hide an effect in the measured trailer world and require the macro diagnosis to find it.
+
+A small seeded campaign (the test config's short block) is recorded in-process
+by the measured world's instruments (roadtex/site/instruments/trailer_runs.py),
+four repeats per effect; the pipeline's model is the block's true geometry
+without the effect at the same tyre resolution, so the null world differs from
+the model only by the repeats' noise, lateral track and start mark. Each test
+draws the effect's strength at random (seeded) within a realistic range; the
+diagnosis must name it first, recover its main parameter within 25 % and lower
+the held-out error. The larger sweep is bench/diagnosis_bench.py.
+"""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from roadtex.campaign.wft import measured_series, read_wft_csv
+from roadtex.site.instruments.wft import write_wft_csv
+from roadtex.diagnosis.macro import run_macro_diagnosis, sensitivity_runs
+from roadtex.site.instruments import trailer_runs as tr
+from roadtex.site.sections import build_site
+from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.extension import ModelExtension
+from roadtex.vehicle.study import run_from_config
+from tests.conftest import REPO
+
+MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
+         "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
+         "profile_surfaces": ["ramp_plate"], "profile_terms": 4, "profile_probe_mm": 1.0, "training_repeats": 2,
+         "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
+COMPARISON = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
+REPEATS = 4
+
+
+def _merge(base, over):
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+@pytest.fixture(scope="module")
+def site():
+    full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+                  yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
+    camp = {**full["campaign"], "seed": 424242}
+    # The model's tyre and rate: the null world differs from the model by noise, track and start only.
+    camp["wft"] = {**camp["wft"], "repeats": REPEATS, "tyre_resolution": "standard", "simulation_rate_Hz": 4000,
+                   "start_x_m": -0.5, "effects": []}
+    vehicle = copy.deepcopy(full["vehicle"])
+    vehicle["trailer_run"]["start_x_m"] = -0.5
+    block = build_site(camp, camp["seed"])["trailer_block"]
+    x, y, z, _ = block.grid(1e-3)
+    grid = RoadGrid(z, 1e-3, 1e-3, float(x[0]), float(y[0]))
+    segments = [{"name": s.name, "surface": s.surface, "x_start_m": float(s.x_start_m), "x_end_m": float(s.x_end_m)}
+                for s in block.segments]
+    speed = float(camp["wft"]["speed_kmh"])
+
+    def simulate(ext=None):
+        return run_from_config("trailer", grid, segments, vehicle, speed, "standard",
+                               extension=ModelExtension.from_dict(ext))
+
+    baseline = simulate()
+    sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(MACRO, segments).items()}
+    return {"camp": camp, "segments": segments, "baseline": baseline, "sens": sens}
+
+
+def _measured(site, effects, tmp_path):
+    camp = copy.deepcopy(site["camp"])
+    camp["wft"]["effects"] = effects
+    runs = []
+    for r in range(1, REPEATS + 1):
+        log = tr.record_run(camp, r)[0]
+        md = tr.manifest_entry(camp, r)["metadata"]
+        # Through the file, as processing reads it.
+        path = tmp_path / f"r{r}.csv"
+        write_wft_csv(log, path)
+        series = measured_series(read_wft_csv(path, md["wheels"], md["sample_rate_Hz"]), md)
+        runs.append((series, {"measured_wheel": "left", "speed_kmh": md["speed_kmh"], "repeat": r,
+                              "measurement": f"r{r}"}))
+    return runs
+
+
+def _diagnose(site, measured):
+    return run_macro_diagnosis(measured, site["baseline"], site["sens"], site["segments"], MACRO, COMPARISON,
+                               z=2.33, min_gain_pct=0.2, max_causes=3)
+
+
+def _draw(seed, lo, hi):
+    return float(np.random.default_rng(seed).uniform(lo, hi))
+
+
+def test_the_null_world_claims_nothing(site, tmp_path):
+    rep = _diagnose(site, _measured(site, [], tmp_path))
+    for ch, res in rep["channels"].items():
+        assert res["accepted"] == [], (ch, [(v["name"], v["mean_gain_pct"], v["gain_se_pct"]) for v in res["accepted"]])
+
+
+def test_wavy_ramps_are_found_with_their_height(site, tmp_path):
+    rms_mm = _draw(1, 0.8, 2.5)
+    rep = _diagnose(site, _measured(site, [{"name": "ramp_unevenness", "rms_mm": rms_mm, "min_wavelength_mm": 120,
+                                            "max_wavelength_mm": 500}], tmp_path))
+    fz = rep["channels"]["fz_N"]
+    first = fz["accepted"][0]
+    assert first["name"] == "segment_profile[ramp_plate]"
+    assert abs(first["physical"]["rms_mm"] - rms_mm) < 0.25 * rms_mm, (first["physical"]["rms_mm"], rms_mm)
+    assert fz["error_after_pct"] < fz["error_before_pct"]
+    assert first["region_error_after_pct"] < first["region_error_before_pct"]
+
+
+def test_a_transducer_gain_is_found(site, tmp_path):
+    gain = _draw(2, 1.03, 1.10)
+    rep = _diagnose(site, _measured(site, [{"name": "wft_gain", "channel": "fz_N", "gain": gain}], tmp_path))
+    first = rep["channels"]["fz_N"]["accepted"][0]
+    assert first["name"] == "sensor_gain"
+    assert abs(first["physical"]["gain"] - gain) < 0.25 * (gain - 1), (first["physical"]["gain"], gain)
+    assert rep["channels"]["fy_N"]["accepted"] == []
+
+
+def test_a_stiffer_tyre_is_not_blamed_on_a_named_cause(site, tmp_path):
+    """At 5 km/h over the block a 15-40 % stiffer tyre moves the held-out Fz error by a few hundredths
+    of a point (Fz is mostly the static load): below the noise floor of the repeats. The diagnosis must
+    then claim nothing, and if the re-fit does pass it must have the right stiffness."""
+    factor = _draw(3, 1.15, 1.4)
+    rep = _diagnose(site, _measured(site, [{"name": "tyre_calibration", "stiffness_factor": factor}], tmp_path))
+    for ch, res in rep["channels"].items():
+        assert all(v["name"] == "baseline_refit" for v in res["accepted"]), (ch, res["accepted"])
+    for v in rep["channels"]["fz_N"]["accepted"]:
+        got = v["physical"]["vertical_stiffness_N_per_m"]["factor"]
+        assert abs(got - factor) < 0.25 * (factor - 1), (got, factor)
+    refit = rep["channels"]["fz_N"]["rounds"][0]
+    assert refit["name"] == "baseline_refit" and refit["mean_gain_pct"] < 0.2
+
+
+def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):
+    rep = _diagnose(site, _measured(site, [{"name": "ramp_unevenness", "rms_mm": 1.5, "min_wavelength_mm": 120,
+                                            "max_wavelength_mm": 500},
+                                           {"name": "wft_gain", "channel": "fz_N", "gain": 1.06}], tmp_path))
+    names = [v["name"] for v in rep["channels"]["fz_N"]["accepted"]]
+    assert "segment_profile[ramp_plate]" in names and "sensor_gain" in names, names
+
+
+def test_a_ramp_friction_change_is_below_what_free_rolling_runs_can_see(site, tmp_path):
+    """The thesis blames the ramp plate's friction for the lateral force on the ramps. A free-rolling,
+    straight-running towed tyre barely slides, so a friction change moves its forces by about 1 % of their
+    range (mu 1 -> 0.4); this test pins that the diagnosis does not claim what it cannot see, and records
+    the size of the gain when the plate is as slippery as ice."""
+    mu = _draw(4, 0.3, 0.6)
+    rep = _diagnose(site, _measured(site, [{"name": "ramp_friction", "mu": mu}], tmp_path))
+    for ch, res in rep["channels"].items():
+        assert all(not v["name"].startswith("segment_profile") for v in res["accepted"]), ch
+        friction = [v for v in res["accepted"] if v["name"] == "surface_friction[ramp_plate]"]
+        if friction:
+            # When it is claimed, it must be the right friction.
+            assert abs(friction[0]["physical"]["mu"] - mu) < 0.25 * mu
+    assert math.isfinite(rep["channels"]["fy_N"]["error_before_pct"])
