@@ -17,14 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from roadtex.campaign.wft import measured_series, read_wft_csv
-from roadtex.site.instruments.wft import write_wft_csv
-from roadtex.diagnosis.macro import run_macro_diagnosis, sensitivity_runs
-from roadtex.site.instruments import trailer_runs as tr
-from roadtex.site.sections import build_site
-from roadtex.surface.grid import RoadGrid
-from roadtex.vehicle.extension import ModelExtension
-from roadtex.vehicle.study import run_from_config
+from roadtex.site.trials import trial_site
 from tests.conftest import REPO
 
 MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
@@ -32,7 +25,6 @@ MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor
          "profile_surfaces": ["ramp_plate"], "profile_terms": 4, "profile_probe_mm": 1.0, "training_repeats": 2,
          "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
 COMPARISON = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
-REPEATS = 4
 
 
 def _merge(base, over):
@@ -46,47 +38,17 @@ def _merge(base, over):
 def site():
     full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
-    camp = {**full["campaign"], "seed": 424242}
-    # The model's tyre and rate: the null world differs from the model by noise, track and start only.
-    camp["wft"] = {**camp["wft"], "repeats": REPEATS, "tyre_resolution": "standard", "simulation_rate_Hz": 4000,
-                   "start_x_m": -0.5, "effects": []}
-    vehicle = copy.deepcopy(full["vehicle"])
-    vehicle["trailer_run"]["start_x_m"] = -0.5
-    block = build_site(camp, camp["seed"])["trailer_block"]
-    x, y, z, _ = block.grid(1e-3)
-    grid = RoadGrid(z, 1e-3, 1e-3, float(x[0]), float(y[0]))
-    segments = [{"name": s.name, "surface": s.surface, "x_start_m": float(s.x_start_m), "x_end_m": float(s.x_end_m)}
-                for s in block.segments]
-    speed = float(camp["wft"]["speed_kmh"])
-
-    def simulate(ext=None):
-        return run_from_config("trailer", grid, segments, vehicle, speed, "standard",
-                               extension=ModelExtension.from_dict(ext))
-
-    baseline = simulate()
-    sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(MACRO, segments).items()}
-    return {"camp": camp, "segments": segments, "baseline": baseline, "sens": sens}
+    camp = copy.deepcopy(full["campaign"])
+    camp["wft"]["start_x_m"] = -0.5
+    return trial_site(camp, full["vehicle"], MACRO, seed=424242)
 
 
 def _measured(site, effects, tmp_path):
-    camp = copy.deepcopy(site["camp"])
-    camp["wft"]["effects"] = effects
-    runs = []
-    for r in range(1, REPEATS + 1):
-        log = tr.record_run(camp, r)[0]
-        md = tr.manifest_entry(camp, r)["metadata"]
-        # Through the file, as processing reads it.
-        path = tmp_path / f"r{r}.csv"
-        write_wft_csv(log, path)
-        series = measured_series(read_wft_csv(path, md["wheels"], md["sample_rate_Hz"]), md)
-        runs.append((series, {"measured_wheel": "left", "speed_kmh": md["speed_kmh"], "repeat": r,
-                              "measurement": f"r{r}"}))
-    return runs
+    return site.measured(effects, tmp_path)
 
 
 def _diagnose(site, measured):
-    return run_macro_diagnosis(measured, site["baseline"], site["sens"], site["segments"], MACRO, COMPARISON,
-                               z=2.33, min_gain_pct=0.2, max_causes=3)
+    return site.diagnose(measured, COMPARISON)
 
 
 def _draw(seed, lo, hi):

@@ -42,6 +42,8 @@ from roadtex.vehicle.tyre import TyreParams
 WFT_DIR = "wft"
 SECTION = "trailer_block"
 RAMP_SURFACE = "ramp_plate"
+# Sinusoids per hand-made ramp: enough for a random-looking waviness over its band.
+_RAMP_MODES = 24
 # The floor under the right wheel is evaluated over its track plus this margin each side.
 _FLOOR_HALF_WIDTH_M = 0.2
 # The level extension before the section and after it, covered by the floor grid.
@@ -234,7 +236,7 @@ def ramp_unevenness_profile(x_m: np.ndarray, ramps: list[tuple[float, float]], r
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7A4D]))
     lo, hi = wavelengths_m
     for x0, x1 in ramps:
-        n_modes = 24
+        n_modes = _RAMP_MODES
         lam = np.exp(rng.uniform(np.log(lo), np.log(hi), n_modes))
         phase = rng.uniform(0, 2 * np.pi, n_modes)
         xr = np.linspace(x0, x1, 2001)
@@ -258,10 +260,12 @@ def _effect_ramp_unevenness(world: MeasuredWorld, params: dict, rng: np.random.G
     ramps = _ramp_ranges(world, "ramp_unevenness")
     g = world.left_road.grid
     x = g.x0 + g.dx * np.arange(g.z.shape[0])
-    dz = ramp_unevenness_profile(x, ramps, rms, (lo, hi), world.seed)
+    # The ramps' shape: the campaign's (the same physical ramps in every repeat) unless drawn on purpose.
+    shape_seed = int(params.get("shape_seed", world.seed))
+    dz = ramp_unevenness_profile(x, ramps, rms, (lo, hi), shape_seed)
     world.left_road = RoadSurface(dataclasses.replace(g, z=g.z + dz[:, None]), mu=world.left_road._mu_spec)
     return {"rms_mm": rms * 1e3, "min_wavelength_mm": lo * 1e3, "max_wavelength_mm": hi * 1e3,
-            "ramps_m": [list(r) for r in ramps]}
+            "shape_seed": shape_seed, "ramps_m": [list(r) for r in ramps]}
 
 
 def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:

@@ -1,0 +1,163 @@
+"""Diagnosis benchmark: hit rate, false claims and parameter errors over seeded hidden-effect trials.
+
+Usage (from the repository root)::
+
+    .venv/bin/python bench/diagnosis_bench.py [n_cases] [out_csv]
+
+Each case draws, from its own seed, one of: nothing (null), wavy ramps
+(``ramp_unevenness``, 0.8-2.5 mm rms), a transducer gain on Fz (3-10 %, either
+sign), a stiffer or softer tyre (15-40 %), a ramp-plate friction change
+(0.3-0.6), or wavy ramps with a gain. The measured world is the test config's
+short block (roadtex/site/trials.py: the model is the block's true geometry,
+so a null case differs from the model by noise, track and start only), four
+repeats (two train, two judge). Per case the table records the truth, what the
+diagnosis accepted on Fz and Fy, whether the first cause is the hidden one
+(a *hit*), whether anything was claimed in a null case or anything other than
+the hidden causes (a *false claim*), and the main parameter's relative error.
+
+Writes ``results/tables/diagnosis_benchmark.csv`` (or ``out_csv``) and prints
+the summary for docs/performance.md and docs/diagnosis.md. Effects below what
+the runs can see (the tyre, the friction) are expected to be missed: a miss
+there is reported as ``detectable = False``, not counted against the hit rate,
+and any claim in them still counts as false unless it is the hidden cause.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from roadtex.site.trials import trial_site
+
+REPO = Path(__file__).resolve().parents[1]
+MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
+         "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
+         "profile_surfaces": ["ramp_plate"], "profile_terms": 4, "profile_probe_mm": 1.0, "training_repeats": 2,
+         "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
+COMPARISON = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
+KINDS = ("null", "ramp_unevenness", "wft_gain", "tyre_calibration", "ramp_friction", "ramp_unevenness+wft_gain")
+#: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
+NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
+         "tyre_calibration": "baseline_refit", "ramp_friction": "surface_friction[ramp_plate]"}
+DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "tyre_calibration": False, "ramp_friction": False}
+
+
+def _merge(base, over):
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def draw_case(k: int) -> dict:
+    rng = np.random.default_rng([20261213, k])
+    kind = KINDS[k % len(KINDS)]
+    effects, truth = [], {}
+    if "ramp_unevenness" in kind:
+        rms = float(rng.uniform(0.8, 2.5))
+        effects.append({"name": "ramp_unevenness", "rms_mm": rms, "min_wavelength_mm": 120, "max_wavelength_mm": 500,
+                        "shape_seed": k})
+        truth["ramp_unevenness"] = rms
+    if "wft_gain" in kind:
+        gain = float(1 + rng.choice([-1, 1]) * rng.uniform(0.03, 0.10))
+        effects.append({"name": "wft_gain", "channel": "fz_N", "gain": gain})
+        truth["wft_gain"] = gain
+    if kind == "tyre_calibration":
+        f = float(1 + rng.choice([-1, 1]) * rng.uniform(0.15, 0.4))
+        effects.append({"name": "tyre_calibration", "stiffness_factor": f})
+        truth["tyre_calibration"] = f
+    if kind == "ramp_friction":
+        mu = float(rng.uniform(0.3, 0.6))
+        effects.append({"name": "ramp_friction", "mu": mu})
+        truth["ramp_friction"] = mu
+    return {"case": k, "kind": kind, "effects": effects, "truth": truth}
+
+
+def _value(v):
+    p = v["physical"]
+    if v["name"] == "segment_profile[ramp_plate]":
+        return p["rms_mm"]
+    if v["name"] == "sensor_gain":
+        return p["gain"]
+    if v["name"] == "baseline_refit":
+        return p["vertical_stiffness_N_per_m"]["factor"]
+    if v["name"].startswith("surface_friction"):
+        return p["mu"]
+    return float("nan")
+
+
+def _rel_error(name, got, true):
+    # Gains and factors: error of the departure from 1; heights and mu: of the value.
+    if name in ("wft_gain", "tyre_calibration"):
+        return abs(got - true) / abs(true - 1)
+    return abs(got - true) / abs(true)
+
+
+def score(case: dict, report: dict) -> dict:
+    accepted = {ch: [v["name"] for v in res["accepted"]] for ch, res in report["channels"].items()}
+    fz = report["channels"]["fz_N"]["accepted"]
+    hidden = {NAMES[e] for e in case["truth"]}
+    claimed = {n for names in accepted.values() for n in names}
+    row = {"case": case["case"], "kind": case["kind"], "truth": case["truth"], "accepted_fz": accepted["fz_N"],
+           "accepted_fy": accepted["fy_N"], "false_claim": bool(claimed - hidden),
+           "heldout_before_pct": report["channels"]["fz_N"]["error_before_pct"],
+           "heldout_after_pct": report["channels"]["fz_N"]["error_after_pct"]}
+    detectable = [e for e in case["truth"] if DETECTABLE[e]]
+    row["detectable"] = bool(detectable)
+    row["hit"] = bool(detectable) and bool(fz) and fz[0]["name"] in {NAMES[e] for e in detectable}
+    errs = []
+    for e, true in case["truth"].items():
+        found = [v for ch in ("fz_N", "fy_N") for v in report["channels"][ch]["accepted"] if v["name"] == NAMES[e]]
+        if found:
+            errs.append(_rel_error(e, _value(found[0]), true))
+            row[f"{e}_found"] = _value(found[0])
+    row["max_param_rel_error"] = max(errs) if errs else float("nan")
+    return row
+
+
+def main(n_cases: int = 54, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
+    full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+                  yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
+    camp = copy.deepcopy(full["campaign"])
+    camp["wft"]["start_x_m"] = -0.5
+    t0 = time.perf_counter()
+    site = trial_site(camp, full["vehicle"], MACRO, seed=424242)
+    setup_s = time.perf_counter() - t0
+    rows = []
+    for k in range(n_cases):
+        case = draw_case(k)
+        # Each case has its own repeats (noise, tracks, start marks) over the same block.
+        t = time.perf_counter()
+        rep = site.diagnose(site.measured(case["effects"], draw=k + 1), COMPARISON)
+        row = score(case, rep)
+        row["wall_s"] = time.perf_counter() - t
+        rows.append(row)
+        print(f"case {k} {case['kind']}: fz {row['accepted_fz']} fy {row['accepted_fy']} hit={row['hit']} "
+              f"false={row['false_claim']} err={row['max_param_rel_error']:.3g}", flush=True)
+    df = pd.DataFrame(rows)
+    df["truth"] = df["truth"].map(str)
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out, index=False, float_format="%.6g")
+    det = df[df["detectable"]]
+    print(f"\nsetup {setup_s:.0f} s; {len(df)} cases, {df['wall_s'].mean():.1f} s each")
+    print("| kind | cases | hit rate | false-claim rate | median param error | max param error |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for kind, g in df.groupby("kind", sort=False):
+        hit = (f"{g['hit'].mean():.2f}" if g["detectable"].any()
+               else "n/a (nothing hidden)" if kind == "null" else "n/a (below the noise floor)")
+        print(f"| {kind} | {len(g)} | {hit} | {g['false_claim'].mean():.2f} | "
+              f"{g['max_param_rel_error'].median():.3g} | {g['max_param_rel_error'].max():.3g} |")
+    print(f"| all detectable | {len(det)} | {det['hit'].mean():.2f} | {df['false_claim'].mean():.2f} (all cases) | "
+          f"{det['max_param_rel_error'].median():.3g} | {det['max_param_rel_error'].max():.3g} |")
+    return df
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 54,
+         sys.argv[2] if len(sys.argv) > 2 else "results/tables/diagnosis_benchmark.csv")

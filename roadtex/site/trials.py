@@ -1,0 +1,104 @@
+"""Diagnosis trials: hide effects in a small measured trailer world and record its runs in-process.
+
+A trial site is a seeded campaign's trailer block whose pipeline model is the
+block's *true* geometry without any effect, simulated at the measured world's
+tyre resolution: a world with no effect then differs from the model only by
+the repeats' noise, lateral track and light-gate start, so whatever the
+diagnosis claims beyond that is either the hidden effect or a false claim.
+The hidden-effect tests (tests/test_diagnosis_trailer_effects.py) and the
+hit-rate benchmark (bench/diagnosis_bench.py) are built on it.
+
+This module belongs to the virtual test site: it may read truth, and no
+processing module imports it.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from roadtex.campaign.wft import measured_series, read_wft_csv
+from roadtex.diagnosis.macro import run_macro_diagnosis, sensitivity_runs
+from roadtex.site.instruments import trailer_runs
+from roadtex.site.instruments.wft import write_wft_csv
+from roadtex.site.sections import build_site
+from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.extension import ModelExtension
+from roadtex.vehicle.study import run_from_config
+
+__all__ = ["TrialSite", "trial_site"]
+
+
+@dataclasses.dataclass
+class TrialSite:
+    """A trial campaign, its model's baseline run and sensitivity runs."""
+
+    campaign: dict
+    vehicle: dict
+    macro: dict
+    segments: list
+    baseline: tuple
+    sensitivities: dict
+    repeats: int
+
+    def measured(self, effects: list, workdir: str | Path | None = None,
+                 draw: int = 0) -> list[tuple[pd.DataFrame, dict]]:
+        """The repeats of the world with ``effects``, each written as a log and read back as processing does.
+
+        ``draw`` selects another set of repeats of the same block (their noise,
+        lateral tracks and start marks come from the repeat numbers
+        ``draw * repeats + 1 ...``); they are numbered 1 ... ``repeats`` here.
+        """
+        camp = copy.deepcopy(self.campaign)
+        camp["wft"]["effects"] = list(effects)
+        with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+            runs = []
+            for r in range(1, self.repeats + 1):
+                number = int(draw) * self.repeats + r
+                log = trailer_runs.record_run(camp, number)[0]
+                md = trailer_runs.manifest_entry(camp, number)["metadata"]
+                path = Path(tmp) / f"r{r}.csv"
+                write_wft_csv(log, path)
+                series = measured_series(read_wft_csv(path, md["wheels"], md["sample_rate_Hz"]), md)
+                runs.append((series, {"measured_wheel": "left", "speed_kmh": md["speed_kmh"], "repeat": r,
+                                      "measurement": f"r{r}"}))
+        return runs
+
+    def diagnose(self, measured, comparison: dict, *, z: float = 2.33, min_gain_pct: float = 0.2,
+                 max_causes: int = 3) -> dict:
+        return run_macro_diagnosis(measured, self.baseline, self.sensitivities, self.segments, self.macro, comparison,
+                                   z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+
+
+def trial_site(campaign: dict, vehicle: dict, macro: dict, seed: int, repeats: int = 4,
+               tyre_resolution: str = "standard") -> TrialSite:
+    """A trial site from a campaign and vehicle config (``config["campaign"]``, ``config["vehicle"]``).
+
+    The measured world records at 4 kHz with the model's tyre resolution; the
+    model runs over the block's true 1 mm grid (no measurement error) and
+    starts where the measured runs start.
+    """
+    camp = copy.deepcopy(campaign)
+    camp["seed"] = int(seed)
+    camp["wft"] = {**camp["wft"], "repeats": int(repeats), "tyre_resolution": tyre_resolution,
+                   "simulation_rate_Hz": 4000, "effects": []}
+    veh = copy.deepcopy(vehicle)
+    veh["trailer_run"]["start_x_m"] = float(camp["wft"]["start_x_m"])
+    block = build_site(camp, camp["seed"])[trailer_runs.SECTION]
+    x, y, z, _ = block.grid(1e-3)
+    grid = RoadGrid(z, 1e-3, 1e-3, float(x[0]), float(y[0]))
+    segments = [{"name": s.name, "surface": s.surface, "x_start_m": float(s.x_start_m), "x_end_m": float(s.x_end_m)}
+                for s in block.segments]
+    speed = float(camp["wft"]["speed_kmh"])
+
+    def simulate(ext=None):
+        return run_from_config("trailer", grid, segments, veh, speed, tyre_resolution,
+                               extension=ModelExtension.from_dict(ext))
+
+    baseline = simulate()
+    sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(macro, segments).items()}
+    return TrialSite(camp, veh, dict(macro), segments, baseline, sens, int(repeats))
