@@ -250,3 +250,15 @@ def test_too_few_held_out_repeats_is_an_error_and_gains_apply_to_the_measured_wh
     cands, base = macro_candidates(CFG, SEGMENTS)
     assert [c.name for c in cands] == ["sensor_gain", "surface_friction[ramp_plate]", "segment_profile[ramp_plate]"]
     assert base.parameters == ["tyre-vertical_stiffness_N_per_m"]
+
+
+def test_the_evidence_figure_is_drawn(tmp_path):
+    from roadtex.report.diagnosis_figures import macro_figure
+    baseline, sens, measured = _world(8)
+    runs = measured({"h-on_ramp-1": 1.5})
+    rep = _diagnose(baseline, sens, runs)
+    ext = (sens["h-on_ramp-1"].assign(left_fz_N=lambda d: baseline[0]["left_fz_N"] + 1.5 * (d["left_fz_N"] -
+                                                                                               baseline[0]["left_fz_N"])),
+           baseline[1])
+    path = macro_figure(rep, runs, baseline, ext, COMP, tmp_path / "macro.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000

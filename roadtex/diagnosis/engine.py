@@ -421,9 +421,11 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
     dict
         ``accepted`` (list of verdict dicts in acceptance order, each with its
         round), ``rounds`` (every verdict of every round, baseline included),
-        ``error_before_pct`` and ``error_after_pct`` (held-out means) and
+        ``error_before_pct`` and ``error_after_pct`` (held-out means),
         ``whiteness`` of the final held-out residuals (``white``,
-        ``fraction_outside`` of the worst case).
+        ``fraction_outside`` of the worst case) and ``residual_by_segment``
+        (rms of the pooled held-out residual per segment label, ``before``
+        and ``after``).
     """
     cases = list(cases)
     if sum(not c.training for c in cases) < 2 or not any(c.training for c in cases):
@@ -474,4 +476,17 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
             continue
     worst = max((w["fraction_outside"] for w in white), default=float("nan"))
     return {"accepted": accepted, "rounds": rounds, "error_before_pct": start, "error_after_pct": end,
-            "whiteness": {"white": bool(white) and all(w["white"] for w in white), "fraction_outside": worst}}
+            "whiteness": {"white": bool(white) and all(w["white"] for w in white), "fraction_outside": worst},
+            "residual_by_segment": {"before": _segment_rms([c for c in cases if not c.training]),
+                                    "after": _segment_rms(held)}}
+
+
+def _segment_rms(cases: Sequence[Case]) -> dict:
+    """Rms residual of the pooled cases per segment label (evidence of where a cause acts)."""
+    if not cases or any(c.labels is None for c in cases):
+        return {}
+    r = np.concatenate([c.measured - c.predicted for c in cases])
+    lab = np.concatenate([np.asarray(c.labels, dtype=object) for c in cases])
+    use = np.isfinite(r)
+    return {str(name) or "outside": float(np.sqrt(np.mean(r[use & (lab == name)] ** 2)))
+            for name in dict.fromkeys(lab[use].tolist())}

@@ -204,7 +204,7 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
     missing = set(runs) - set(sensitivities)
     if missing:
         raise ValueError(f"sensitivity runs missing: {sorted(missing)}")
-    out = {"channels": {}, "training_repeats": int(cfg["training_repeats"])}
+    out = {"channels": {}, "training_repeats": int(cfg["training_repeats"]), "profile_channel": cfg["profile_channel"]}
     for channel in cfg["channels"]:
         if channel not in CHANNELS:
             raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")

@@ -637,6 +637,7 @@ def diagnosis_targets():
         "results/tables/diagnosis_macro.csv",
         "results/tables/diagnosis_macro.md",
         "results/diagnosis/macro/extended/series.parquet",
+        "results/figures/diagnosis/macro.png",
     ]
 
 

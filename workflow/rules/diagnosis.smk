@@ -69,3 +69,20 @@ if MACRO_PLAN is not None:
             res=lambda w: float(MACRO_PLAN["res"]),
         script:
             "../../scripts/simulate_extension.py"
+
+    rule plot_diagnosis:
+        input:
+            report="results/diagnosis/macro.json",
+            baseline=lambda w: [
+                f"{MACRO_PLAN['baseline']}/{f}" for f in ("series.parquet", "run.json")
+            ],
+            extended=extended_run_files(),
+            measured=measured_run_files(),
+        output:
+            "results/figures/diagnosis/macro.png",
+        log:
+            "results/logs/plot_diagnosis.log",
+        params:
+            comparison=VEHICLE["comparison"],
+        script:
+            "../../scripts/plot_diagnosis.py"
