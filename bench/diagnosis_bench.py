@@ -36,11 +36,6 @@ import yaml
 from roadtex.site.trials import trial_site
 
 REPO = Path(__file__).resolve().parents[1]
-MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
-         "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
-         "profile_surfaces": ["ramp_plate"], "profile_terms": 4, "profile_probe_mm": 1.0, "training_repeats": 2,
-         "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
-COMPARISON = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
 KINDS = ("null", "ramp_unevenness", "wft_gain", "tyre_calibration", "ramp_friction", "ramp_unevenness+wft_gain")
 #: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
@@ -127,14 +122,14 @@ def main(n_cases: int = 54, out: str = "results/tables/diagnosis_benchmark.csv")
     camp = copy.deepcopy(full["campaign"])
     camp["wft"]["start_x_m"] = -0.5
     t0 = time.perf_counter()
-    site = trial_site(camp, full["vehicle"], MACRO, seed=424242)
+    site = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
     setup_s = time.perf_counter() - t0
     rows = []
     for k in range(n_cases):
         case = draw_case(k)
         # Each case has its own repeats (noise, tracks, start marks) over the same block.
         t = time.perf_counter()
-        rep = site.diagnose(site.measured(case["effects"], draw=k + 1), COMPARISON)
+        rep = site.diagnose(site.measured(case["effects"], draw=k + 1))
         row = score(case, rep)
         row["wall_s"] = time.perf_counter() - t
         rows.append(row)

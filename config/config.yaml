@@ -231,3 +231,4 @@ diagnosis:
     profile_surfaces: [ramp_plate]
     profile_terms: 8
     profile_probe_mm: 1.0
+    profile_max_amplitude_mm: 20.0

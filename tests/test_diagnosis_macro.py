@@ -34,7 +34,8 @@ SEGMENTS = [
 ]
 CFG = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
        "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
-       "profile_surfaces": ["ramp_plate"], "profile_terms": 3, "profile_probe_mm": 1.0, "training_repeats": 2,
+       "profile_surfaces": ["ramp_plate"], "profile_terms": 3, "profile_probe_mm": 1.0,
+       "profile_max_amplitude_mm": 20.0, "training_repeats": 2,
        "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
 COMP = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
 
@@ -262,3 +263,18 @@ def test_the_evidence_figure_is_drawn(tmp_path):
            baseline[1])
     path = macro_figure(rep, runs, baseline, ext, COMP, tmp_path / "macro.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000
+
+
+def test_a_ramp_the_runs_leave_half_way_gets_no_profile_but_the_others_still_run():
+    baseline, sens, measured = _world(9)
+
+    def cut(df):
+        return df[df["distance_m"] < 1.9].reset_index(drop=True)
+
+    runs = [(cut(s), m) for s, m in measured({"h-on_ramp-2": 1.0})]
+    rep = _diagnose((cut(baseline[0]), baseline[1]), {n: cut(s) for n, s in sens.items()}, runs)
+    assert rep["uncovered_segments"] == ["off_ramp"]
+    fz = rep["channels"]["fz_N"]
+    assert fz["accepted"][0]["name"] == "segment_profile[ramp_plate]"
+    assert set(fz["accepted"][0]["physical"]["coefficients_m"]) == {"on_ramp"}
+    assert any(v["name"] == "surface_friction[ramp_plate]" for v in fz["rounds"])

@@ -20,11 +20,6 @@ import yaml
 from roadtex.site.trials import trial_site
 from tests.conftest import REPO
 
-MACRO = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_range": [0.5, 2.0],
-         "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
-         "profile_surfaces": ["ramp_plate"], "profile_terms": 4, "profile_probe_mm": 1.0, "training_repeats": 2,
-         "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
-COMPARISON = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
 
 
 def _merge(base, over):
@@ -40,7 +35,7 @@ def site():
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
     camp["wft"]["start_x_m"] = -0.5
-    return trial_site(camp, full["vehicle"], MACRO, seed=424242)
+    return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
 
 
 def _measured(site, effects, tmp_path):
@@ -48,7 +43,7 @@ def _measured(site, effects, tmp_path):
 
 
 def _diagnose(site, measured):
-    return site.diagnose(measured, COMPARISON)
+    return site.diagnose(measured)
 
 
 def _draw(seed, lo, hi):
@@ -108,14 +103,13 @@ def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):
 def test_a_ramp_friction_change_is_below_what_free_rolling_runs_can_see(site, tmp_path):
     """The thesis blames the ramp plate's friction for the lateral force on the ramps. A free-rolling,
     straight-running towed tyre barely slides, so a friction change moves its forces by about 1 % of their
-    range (mu 1 -> 0.4); this test pins that the diagnosis does not claim what it cannot see, and records
-    the size of the gain when the plate is as slippery as ice."""
+    range (mu 1 -> 0.4): no other cause may be claimed in its place, and a friction claim must be right."""
     mu = _draw(4, 0.3, 0.6)
     rep = _diagnose(site, _measured(site, [{"name": "ramp_friction", "mu": mu}], tmp_path))
     for ch, res in rep["channels"].items():
-        assert all(not v["name"].startswith("segment_profile") for v in res["accepted"]), ch
-        friction = [v for v in res["accepted"] if v["name"] == "surface_friction[ramp_plate]"]
-        if friction:
-            # When it is claimed, it must be the right friction.
-            assert abs(friction[0]["physical"]["mu"] - mu) < 0.25 * mu
-    assert math.isfinite(rep["channels"]["fy_N"]["error_before_pct"])
+        assert all(v["name"] == "surface_friction[ramp_plate]" for v in res["accepted"]), (ch, res["accepted"])
+        for v in res["accepted"]:
+            assert abs(v["physical"]["mu"] - mu) < 0.25 * mu, (v["physical"], mu)
+    # The candidate was scored on both channels, and what it gained is below the pass line or correct.
+    scored = [v for res in rep["channels"].values() for v in res["rounds"] if v["name"].startswith("surface_friction")]
+    assert len(scored) >= 2 and all(v["params"] for v in scored)

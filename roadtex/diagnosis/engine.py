@@ -11,10 +11,14 @@ with a named, parametric discrepancy (``../shared/notes/diagnosis.md``):
 
 1. every candidate is fitted on the training cases only;
 2. its gain on each held-out case is the Eq. 22 error before minus after;
-3. it passes when the mean gain is significant against the case-to-case
-   spread of the gains (one-sided paired test, ``z`` standard errors: the
-   spread between repeats and speeds is the noise floor) and exceeds
-   ``min_gain_pct``;
+3. it passes when the mean gain exceeds ``z`` standard errors of the
+   case-to-case spread of the gains (the spread between repeats and speeds
+   is the noise floor) and ``min_gain_pct``. With few held-out cases this
+   is a screening threshold, not a calibrated test (two held-out repeats
+   give the standard error one degree of freedom, and a round picks the
+   best of several candidates): the false-claim rate is measured instead,
+   by null trials (tests, bench/diagnosis_bench.py), and every candidate
+   must also pass its own credibility check (:meth:`Candidate.check`);
 4. a named cause must also beat the *baseline re-fit* of the model's own
    parameters (:class:`LinearisedRefit`; mis-calibration is always a
    candidate, and is accepted as the finding when it gains most);
@@ -41,7 +45,7 @@ __all__ = ["Candidate", "Case", "Gain", "LinearisedRefit", "Recalibration", "Seg
            "diagnose", "heldout_errors"]
 
 #: Default significance of a held-out gain in standard errors of the mean gain
-#: (one-sided 99 %).
+#: (the one-sided 99 % point of a normal; a screening threshold with few held-out cases).
 DEFAULT_Z = 2.33
 #: Default smallest mean held-out gain worth a claim, percentage points of Eq. 22.
 DEFAULT_MIN_GAIN_PCT = 0.2
@@ -139,11 +143,29 @@ def _pooled(cases, region=None):
     return np.concatenate(m), np.concatenate(p)
 
 
+def _correlation_inflation(resid: np.ndarray) -> float:
+    """Variance inflation of a least-squares estimate from residuals correlated along the axis.
+
+    The residuals of a measured record on a 1 mm grid are far from white
+    (interpolated noise, unmodelled dynamics), so the textbook standard error
+    is too small; for an AR(1) residual with lag-one correlation ``rho`` the
+    effective sample count is ``n (1 - rho) / (1 + rho)``.
+    """
+    r = resid[np.isfinite(resid)]
+    if r.size < 3:
+        return 1.0
+    rho = float(np.dot(r[1:], r[:-1]) / max(float(np.dot(r, r)), 1e-300))
+    rho = min(max(rho, 0.0), 0.999)
+    return (1.0 + rho) / (1.0 - rho)
+
+
 def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
-    """Least-squares ``m = g p`` (through the origin) and the standard error of ``g``."""
+    """Least-squares ``m = g p`` (through the origin) and the standard error of ``g``
+    (inflated for the residual's correlation, :func:`_correlation_inflation`)."""
     g = float(np.dot(m, p) / np.dot(p, p))
     resid = m - g * p
-    return g, math.sqrt(float(resid @ resid) / max(m.size - 1, 1) / float(p @ p))
+    var = float(resid @ resid) / max(m.size - 1, 1) / float(p @ p) * _correlation_inflation(resid)
+    return g, math.sqrt(var)
 
 
 class Recalibration(Candidate):
@@ -207,7 +229,7 @@ class LinearisedRefit(Candidate):
         X, y = np.vstack(rows), np.concatenate(rhs)
         a, *_ = np.linalg.lstsq(X, y, rcond=None)
         resid = y - X @ a
-        s2 = float(resid @ resid) / max(y.size - len(a), 1)
+        s2 = float(resid @ resid) / max(y.size - len(a), 1) * _correlation_inflation(resid)
         cov = np.linalg.pinv(X.T @ X) * s2
         return {**{p: float(v) for p, v in zip(self.parameters, a)},
                 **{f"{p}_se": float(math.sqrt(max(cov[i, i], 0.0))) for i, p in enumerate(self.parameters)}}

@@ -39,6 +39,7 @@ import pandas as pd
 
 from roadtex.diagnosis.engine import Case, Gain, LinearisedRefit, diagnose
 from roadtex.diagnosis.vehicle_cases import vehicle_case
+from roadtex.vehicle.road_surface import DEFAULT_MU
 
 __all__ = ["LinearisedCause", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
            "sensitivity_runs"]
@@ -89,31 +90,40 @@ class LinearisedCause(LinearisedRefit):
         self.name, self.signature, self.region = name, signature, region
 
 
-def _bounds(value_range, probe: float) -> tuple[float, float]:
-    """Coefficient range of ``value = 1 + a (probe - 1)`` for a value in ``value_range``."""
+def _bounds(value_range, probe: float, base: float = 1.0) -> tuple[float, float]:
+    """Coefficient range of ``value = base + a (probe - base)`` for a value in ``value_range``."""
     lo, hi = value_range
-    d = float(probe) - 1.0
-    return tuple(sorted(((lo - 1.0) / d, (hi - 1.0) / d)))
+    d = float(probe) - base
+    return tuple(sorted(((lo - base) / d, (hi - base) / d)))
 
 
-def macro_candidates(cfg: Mapping, segments: Sequence[Mapping]) -> tuple[list, LinearisedRefit]:
-    """The named candidates and the baseline re-fit of the macro diagnosis."""
+def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
+                     profile_segments: Sequence[Mapping] | None = None) -> tuple[list, LinearisedRefit]:
+    """The named candidates and the baseline re-fit of the macro diagnosis.
+
+    ``profile_segments`` limits the profile candidates to those segments (the
+    ones every run covers whole); default all.
+    """
     runs = sensitivity_runs(cfg, segments)
+    prof = list(segments if profile_segments is None else profile_segments)
     tyre = [n for n in runs if n.startswith("tyre-")]
     baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
                                       for n in tyre})
     cands = [Gain(ratio=float(cfg["gain_segment_ratio"]))]
     for surface in cfg["friction_surfaces"]:
-        a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"])
+        a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"], DEFAULT_MU)
         cands.append(LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
                                      "steps of Fx/Fy tied to the surface, repeatable", surface,
                                      bounds={f"mu-{surface}": a_bounds}))
+    # A term's height stays within the configured amplitude: a larger fit is not a hand-made ramp.
+    a_max = float(cfg["profile_max_amplitude_mm"]) / float(cfg["profile_probe_mm"])
     for surface in cfg["profile_surfaces"]:
-        names = [n for s in _profile_segments(cfg, segments) if s["surface"] == surface
+        names = [n for s in _profile_segments(cfg, prof) if s["surface"] == surface
                  for n in runs if n.startswith(f"h-{s['name']}-")]
         if names:
             cands.append(LinearisedCause(f"segment_profile[{surface}]", names,
-                                         "residual confined to a modelled segment, broadband, repeatable", surface))
+                                         "residual confined to a modelled segment, broadband, repeatable", surface,
+                                         bounds={n: (-a_max, a_max) for n in names}))
     return cands, baseline
 
 
@@ -146,24 +156,29 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
         for run, ext in runs.items():
             if run in p:
                 (param, factor), = ext["tyre_factors"].items()
-                out[param] = {"factor": 1.0 + p[run] * (factor - 1.0), "factor_se": abs(p[f"{run}_se"] * (factor - 1.0))}
+                out[param] = {"factor": 1.0 + p[run] * (factor - 1.0),
+                              "factor_se": abs(p[f"{run}_se"] * (factor - 1.0))}
     elif name.startswith("surface_friction["):
         surface = name[len("surface_friction["):-1]
         run = f"mu-{surface}"
-        d = float(cfg["friction_probe_mu"]) - 1.0
-        out["mu"] = 1.0 + p[run] * d
+        d = float(cfg["friction_probe_mu"]) - DEFAULT_MU
+        out["mu"] = DEFAULT_MU + p[run] * d
         out["mu_se"] = abs(p[f"{run}_se"] * d)
     elif name.startswith("segment_profile["):
+        surface = name[len("segment_profile["):-1]
         probe = float(cfg["profile_probe_mm"]) * 1e-3
-        coeffs, rms, n = {}, 0.0, 0
+        coeffs, mean_square, length = {}, 0.0, 0.0
         for seg in _profile_segments(cfg, segments):
+            if seg["surface"] != surface:
+                continue
             a = [p.get(f"h-{seg['name']}-{k}", 0.0) * probe for k in range(1, int(cfg["profile_terms"]) + 1)]
             coeffs[seg["name"]] = a
-            # The rms of a half-sine series over its segment: sqrt(sum a_k^2 / 2).
-            rms += 0.5 * sum(v * v for v in a)
-            n += 1
+            # Half-sines are orthogonal on a segment: its mean square is sum a_k^2 / 2; segments weigh by length.
+            seg_len = float(seg["x_end_m"]) - float(seg["x_start_m"])
+            mean_square += seg_len * 0.5 * sum(v * v for v in a)
+            length += seg_len
         out["coefficients_m"] = coeffs
-        out["rms_mm"] = math.sqrt(rms / max(n, 1)) * 1e3
+        out["rms_mm"] = math.sqrt(mean_square / length) * 1e3 if length > 0 else float("nan")
     elif name == "sensor_gain":
         out = {"gain": p["gain"], "gain_se": p["gain_se"]}
     return out
@@ -211,7 +226,7 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison)
         usable, uncovered = _covered(cases, segments, cfg)
         out["uncovered_segments"] = uncovered
-        cands, base = macro_candidates(cfg, usable)
+        cands, base = macro_candidates(cfg, segments, profile_segments=usable)
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         for v in res["accepted"]:
             v["physical"] = _physical(v, cfg, runs, usable)
@@ -229,25 +244,35 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
 
     Geometry and the tyre re-fit come from the channel that sees heights
     (``cfg["profile_channel"]``); a surface's friction from the channel where
-    its cause gained most; a sensor gain belongs to its own channel.
+    its cause gained most; a sensor gain belongs to its own channel. Each
+    accepted verdict is marked ``used_in_extension`` (a profile or re-fit
+    accepted on another channel is evidence, not part of the model).
     """
     ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}}
     gains, best_mu = {}, {}
     for channel, res in channels.items():
         for v in res["accepted"]:
             name, phys = v["name"], v["physical"]
+            v["used_in_extension"] = True
             if name == "sensor_gain":
                 gains[channel] = phys["gain"]
             elif name.startswith("surface_friction["):
                 surface = name[len("surface_friction["):-1]
                 if surface not in best_mu or v["mean_gain_pct"] > best_mu[surface][0]:
-                    best_mu[surface] = (v["mean_gain_pct"], phys["mu"])
+                    if surface in best_mu:
+                        best_mu[surface][2]["used_in_extension"] = False
+                    best_mu[surface] = (v["mean_gain_pct"], phys["mu"], v)
+                else:
+                    v["used_in_extension"] = False
             elif channel == cfg["profile_channel"]:
                 if name == "baseline_refit":
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
                 elif name.startswith("segment_profile["):
                     ext["segment_harmonics"].update(phys["coefficients_m"])
-    ext["surface_mu"] = {s: mu for s, (_, mu) in best_mu.items()}
+            else:
+                # Geometry and the tyre come from the channel that sees heights; here only evidence.
+                v["used_in_extension"] = False
+    ext["surface_mu"] = {s: mu for s, (_, mu, _) in best_mu.items()}
     return ext, gains
 
 
@@ -303,4 +328,10 @@ def read_report(path) -> dict:
     for key in REPORT_KEYS:
         if key not in report:
             raise InputError(path, key, "present (a macro diagnosis report)")
+    gains = report["sensor_gains"]
+    if not isinstance(gains, dict) or not all(isinstance(g, (int, float)) and math.isfinite(g) and g > 0
+                                              for g in gains.values()):
+        raise InputError(path, "sensor_gains", f"a mapping of channel to a finite gain > 0, got {gains!r}")
+    if not isinstance(report["extension"], dict):
+        raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics)")
     return report

@@ -55,9 +55,11 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
               exclude_start_m=float(comparison["exclude_start_m"]))
     base = vehicle_case("baseline", series, meta, baseline[0], baseline[1], profile, training=False, **kw)
     ext = vehicle_case("extended", series, meta, extended[0], extended[1], profile, training=False, **kw)
-    ax.plot(base.meta["distance_m"], base.measured, "k-", lw=0.8, label=f"measured (repeat {meta['repeat']}, held out)")
+    ax.plot(base.meta["distance_m"], base.measured, "k-", lw=0.8,
+            label=f"measured (repeat {meta['repeat']}, held out)")
     ax.plot(base.meta["distance_m"], base.predicted, "-", lw=0.8, label=f"baseline ({base.error_pct():.2f} %)")
-    ax.plot(ext.meta["distance_m"], ext.predicted, "-", lw=0.8, label=f"extended, re-simulated ({ext.error_pct():.2f} %)")
+    ax.plot(ext.meta["distance_m"], ext.predicted, "-", lw=0.8,
+            label=f"extended, re-simulated ({ext.error_pct():.2f} %)")
     for s in baseline[1]["segments"]:
         ax.axvline(float(s["x_start_m"]), color="0.7", lw=0.5)
         ax.text(0.5 * (float(s["x_start_m"]) + float(s["x_end_m"])), ax.get_ylim()[1], s["name"], ha="center",

@@ -30,7 +30,18 @@ from roadtex.surface.grid import RoadGrid
 from roadtex.vehicle.extension import ModelExtension
 from roadtex.vehicle.study import run_from_config
 
-__all__ = ["TrialSite", "trial_site"]
+__all__ = ["TRIAL_OVERRIDES", "TrialSite", "trial_macro_config", "trial_site"]
+
+#: What a trial changes in the study's ``diagnosis.macro``: the two channels the effects act on, a
+#: ramp of the short block takes four half-sine terms (107 mm at 213 mm), the tyre re-fit on the
+#: stiffness (the effect the trials hide).
+TRIAL_OVERRIDES = {"channels": ["fz_N", "fy_N"], "profile_terms": 4,
+                   "tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}}
+
+
+def trial_macro_config(macro: dict) -> dict:
+    """The study's ``diagnosis.macro`` with :data:`TRIAL_OVERRIDES`."""
+    return {**copy.deepcopy(macro), **copy.deepcopy(TRIAL_OVERRIDES)}
 
 
 @dataclasses.dataclass
@@ -44,6 +55,7 @@ class TrialSite:
     baseline: tuple
     sensitivities: dict
     repeats: int
+    criteria: dict
 
     def measured(self, effects: list, workdir: str | Path | None = None,
                  draw: int = 0) -> list[tuple[pd.DataFrame, dict]]:
@@ -68,15 +80,19 @@ class TrialSite:
                                       "measurement": f"r{r}"}))
         return runs
 
-    def diagnose(self, measured, comparison: dict, *, z: float = 2.33, min_gain_pct: float = 0.2,
-                 max_causes: int = 3) -> dict:
-        return run_macro_diagnosis(measured, self.baseline, self.sensitivities, self.segments, self.macro, comparison,
-                                   z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+    def diagnose(self, measured, diagnosis: dict | None = None) -> dict:
+        """The macro diagnosis of ``measured`` with the study's criteria (``config["diagnosis"]``
+        as given to :func:`trial_site`, or ``diagnosis``)."""
+        d = self.criteria if diagnosis is None else diagnosis
+        return run_macro_diagnosis(measured, self.baseline, self.sensitivities, self.segments, self.macro,
+                                   self.vehicle["comparison"], z=d["significance_z"], min_gain_pct=d["min_gain_pct"],
+                                   max_causes=d["max_causes"])
 
 
-def trial_site(campaign: dict, vehicle: dict, macro: dict, seed: int, repeats: int = 4,
+def trial_site(campaign: dict, vehicle: dict, diagnosis: dict, seed: int, repeats: int = 4,
                tyre_resolution: str = "standard") -> TrialSite:
-    """A trial site from a campaign and vehicle config (``config["campaign"]``, ``config["vehicle"]``).
+    """A trial site from a campaign, vehicle and diagnosis config (``config["campaign"]``,
+    ``config["vehicle"]``, ``config["diagnosis"]``; its ``macro`` through :func:`trial_macro_config`).
 
     The measured world records at 4 kHz with the model's tyre resolution; the
     model runs over the block's true 1 mm grid (no measurement error) and
@@ -100,5 +116,7 @@ def trial_site(campaign: dict, vehicle: dict, macro: dict, seed: int, repeats: i
                                extension=ModelExtension.from_dict(ext))
 
     baseline = simulate()
+    macro = trial_macro_config(diagnosis["macro"])
     sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(macro, segments).items()}
-    return TrialSite(camp, veh, dict(macro), segments, baseline, sens, int(repeats))
+    criteria = {k: diagnosis[k] for k in ("significance_z", "min_gain_pct", "max_causes")}
+    return TrialSite(camp, veh, macro, segments, baseline, sens, int(repeats), criteria)

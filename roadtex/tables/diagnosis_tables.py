@@ -15,8 +15,11 @@ MACRO_NOTE = (
     "points), gain_se_pct its standard error across those repeats (the noise floor). A candidate passes when "
     "the gain exceeds min_gain_pct and significance_z standard errors and beats the baseline re-fit of the "
     "tyre (mis-calibration); the best passing one is accepted and the search repeats. Region errors are "
-    "inside the candidate's surface. main_parameter is the cause's physical parameter: a tyre factor, a "
-    "friction coefficient, the rms height of the fitted ramp profile (mm) or a sensor gain."
+    "inside the candidate's surface. main_parameter is the cause's physical parameter: tyre factors, a "
+    "friction coefficient, the rms height of the fitted ramp profile (mm) or a sensor gain; value_se is its "
+    "least-squares standard error inflated for the residual's correlation along the run. The after-errors are "
+    "linearised (sensitivity runs); Table 4's extended columns re-simulate. The held-out repeats were not "
+    "fitted on, but they also decided which causes to accept: a fresh repeat is the unbiased check."
 )
 
 
@@ -24,8 +27,10 @@ def _main(name: str, phys: Mapping) -> tuple[str, float | None, float | None]:
     if not phys:
         return "", None, None
     if name == "baseline_refit":
-        k = sorted(phys)[0]
-        return f"{k} factor", phys[k]["factor"], phys[k]["factor_se"]
+        # Every re-fitted parameter in one cell, stiffness first (the value column takes the first).
+        keys = sorted(phys, key=lambda k: (k != "vertical_stiffness_N_per_m", k))
+        label = "; ".join(f"{k} factor {phys[k]['factor']:.3g} +- {phys[k]['factor_se']:.2g}" for k in keys)
+        return label, phys[keys[0]]["factor"], phys[keys[0]]["factor_se"]
     if name.startswith("surface_friction["):
         return "mu", phys["mu"], phys["mu_se"]
     if name.startswith("segment_profile["):

@@ -392,7 +392,11 @@ TITLES = {
 }
 _NOTES = {
     "table4_trailer_sim_vs_experiment": "Each simulation is aligned on distance to each measured repeat by "
-    "cross-correlation of Fz before Eq. 22; the trailer's whole window is its section (the lead-in is left out).",
+    "cross-correlation of Fz before Eq. 22; the trailer's whole window is its section (the lead-in is left out). "
+    "When the macro diagnosis ran (docs/diagnosis.md), road_<r>mm_heldout_pct and extended_<r>mm_heldout_pct "
+    "compare the baseline and the re-simulated extended model with the held-out repeats only: the extension "
+    "was not fitted on them, but they also decided which causes to accept, so a fresh repeat is the unbiased "
+    "check.",
     "table5_trailer_sim_vs_1mm_sim": "The trailer's whole window is its section (the lead-in is left out).",
 }
 

@@ -29,7 +29,11 @@ import numpy as np
 from roadtex.surface.grid import RoadGrid
 from roadtex.vehicle.tyre import TyreParams
 
-__all__ = ["ModelExtension", "harmonic_profile", "mu_sections"]
+__all__ = ["MAX_HARMONIC_M", "ModelExtension", "harmonic_profile", "mu_sections"]
+
+#: A sanity limit on one half-sine term (the diagnosis's own, configured limit is tighter:
+#: diagnosis.macro.profile_max_amplitude_mm, at most 50 mm in the schema).
+MAX_HARMONIC_M = 0.05
 
 
 def harmonic_profile(x_m, x_start_m: float, x_end_m: float, coefficients_m) -> np.ndarray:
@@ -45,7 +49,13 @@ def harmonic_profile(x_m, x_start_m: float, x_end_m: float, coefficients_m) -> n
 
 
 def mu_sections(segments: list[dict], surface_mu: Mapping[str, float], default_mu: float) -> list[tuple[float, float]]:
-    """Along-track friction sections ``[(x_start_m, mu), ...]`` from the segments' surfaces."""
+    """Along-track friction sections ``[(x_start_m, mu), ...]`` from the segments' surfaces.
+
+    Sections are contiguous segments in x order: a point before the first
+    segment takes its mu (the road's lead-in is the approach floor), a gap
+    between segments the mu of the segment before it, and past the last
+    segment ``default_mu`` holds.
+    """
     ordered = sorted(segments, key=lambda s: float(s["x_start_m"]))
     out = []
     for s in ordered:
@@ -53,7 +63,6 @@ def mu_sections(segments: list[dict], surface_mu: Mapping[str, float], default_m
         if out and math.isclose(out[-1][1], mu):
             continue
         out.append((float(s["x_start_m"]), mu))
-    # Past the last segment (the run's end margin) the floor's friction holds.
     end = max(float(s["x_end_m"]) for s in ordered)
     if not math.isclose(out[-1][1], default_mu):
         out.append((end, float(default_mu)))
@@ -85,8 +94,12 @@ class ModelExtension:
         if unknown:
             raise ValueError(f"{where}: unknown keys {sorted(unknown)}; expected tyre_factors, surface_mu, "
                              "segment_harmonics")
+        harmonics = d.get("segment_harmonics") or {}
+        for seg, a in harmonics.items():
+            if not isinstance(a, (list, tuple)) or not all(isinstance(v, (int, float)) for v in a):
+                raise ValueError(f"{where}.segment_harmonics.{seg}: expected a list of numbers (m), got {a!r}")
         ext = cls(dict(d.get("tyre_factors") or {}), dict(d.get("surface_mu") or {}),
-                  {k: [float(a) for a in v] for k, v in (d.get("segment_harmonics") or {}).items()})
+                  {k: [float(v) for v in a] for k, a in harmonics.items()})
         tyre_fields = {f.name for f in dataclasses.fields(TyreParams)}
         for name, f in ext.tyre_factors.items():
             if name not in tyre_fields:
@@ -97,8 +110,9 @@ class ModelExtension:
             if not (isinstance(mu, (int, float)) and math.isfinite(mu) and mu >= 0):
                 raise ValueError(f"{where}.surface_mu.{surface}: expected a finite mu >= 0, got {mu!r}")
         for seg, a in ext.segment_harmonics.items():
-            if not a or not all(math.isfinite(v) and abs(v) < 0.05 for v in a):
-                raise ValueError(f"{where}.segment_harmonics.{seg}: expected finite coefficients under 0.05 m")
+            if not a or not all(math.isfinite(v) and abs(v) < MAX_HARMONIC_M for v in a):
+                raise ValueError(f"{where}.segment_harmonics.{seg}: expected finite coefficients under "
+                                 f"{MAX_HARMONIC_M} m")
         return ext
 
     def as_dict(self) -> dict:
@@ -131,5 +145,6 @@ class ModelExtension:
         known = {s["surface"] for s in segments}
         missing = set(self.surface_mu) - known
         if missing:
-            raise ValueError(f"extension: surfaces {sorted(missing)} are not in the section (surfaces: {sorted(known)})")
+            raise ValueError(f"extension: surfaces {sorted(missing)} are not in the section "
+                             f"(surfaces: {sorted(known)})")
         return mu_sections(segments, self.surface_mu, default_mu)

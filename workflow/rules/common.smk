@@ -612,6 +612,11 @@ def _macro_plan():
     except ValueError as err:
         raise WorkflowError(f"config diagnosis.macro: {err}")
     speed = _fmt_mm(VEHICLE["study"]["trailer_speed_kmh"])
+    if ("trailer", res, speed, DIAG_MACRO["tyre_resolution"]) not in vehicle_runs():
+        raise WorkflowError(
+            f"config diagnosis.macro: the study has no trailer run at {res} mm, {speed} km/h "
+            f"with the {DIAG_MACRO['tyre_resolution']} tyre to diagnose (Table 4 uses the standard tyre)"
+        )
     base = f"results/vehicle/trailer/{res}mm_{speed}kmh_{DIAG_MACRO['tyre_resolution']}"
     return {"res": res, "speed": speed, "baseline": base, "runs": runs}, ""
 

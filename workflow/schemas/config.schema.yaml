@@ -589,7 +589,7 @@ properties:
     description: "The diagnosis (docs/diagnosis.md, roadtex/diagnosis/): named causes as small model extensions fitted on training repeats and judged on held-out ones."
     additionalProperties: false
     properties:
-      significance_z: {type: number, exclusiveMinimum: 0, default: 2.33, description: "A candidate passes when its mean held-out gain exceeds this many standard errors of the gain across held-out repeats (one-sided 99 %): the repeats' spread is the noise floor."}
+      significance_z: {type: number, exclusiveMinimum: 0, default: 2.33, description: "A candidate passes when its mean held-out gain exceeds this many standard errors of the gain across held-out repeats (the repeats' spread is the noise floor). 2.33 is the one-sided 99 % point of a normal; with two held-out repeats the standard error has one degree of freedom and a round picks the best of several candidates, so this is a screening threshold whose false-claim rate the null trials measure (docs/diagnosis.md)."}
       min_gain_pct: {type: number, minimum: 0, default: 0.2, description: Smallest mean held-out gain worth a claim, percentage points of Eq. 22.}
       max_causes: {type: integer, minimum: 1, default: 4, description: Rounds of the greedy search (causes accepted at most).}
       macro:
@@ -604,12 +604,12 @@ properties:
             type: array
             items: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m]}
             minItems: 1
-            default: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m]
+            default: [fz_N, fx_N, fy_N, mx_N_m, my_N_m, mz_N_m]
             description: Channels of the measured wheel diagnosed (each on its own).
           profile_channel: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m], default: fz_N, description: "The channel whose accepted geometry and tyre re-fit make the extended model (the one that sees heights)."}
           tyre_sensitivities:
             type: object
-            additionalProperties: {type: number, exclusiveMinimum: 0}
+            additionalProperties: {type: number, exclusiveMinimum: 0, not: {const: 1}}
             default: {vertical_stiffness_N_per_m: 1.1, ring_damping_N_s_per_m: 1.5}
             description: "Tyre parameters of the baseline re-fit (mis-calibration) and the factor each sensitivity run scales it by (roadtex/vehicle/tyre.py names)."
           tyre_factor_range:
@@ -640,6 +640,7 @@ properties:
             description: "Surfaces whose road the pipeline modelled rather than measured (the ramps): each of their segments gets a height-profile candidate."
           profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
           profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
+          profile_max_amplitude_mm: {type: number, exclusiveMinimum: 0, maximum: 50, default: 20.0, description: "A fitted term taller than this is not a hand-made ramp's waviness: the profile candidate is then rejected."}
 
 $defs:
   trailer:
