@@ -233,7 +233,7 @@ def test_the_report_round_trips_as_strict_json_and_tabulates(tmp_path):
     assert set(table["channel"]) == {"fz_N", "fy_N"} and table["accepted"].sum() >= 1
     assert {"mean_gain_pct", "gain_se_pct", "heldout_before_pct", "heldout_after_pct", "main_parameter"} <= set(table)
     (tmp_path / "bad.json").write_text(json.dumps({"channels": {}}))
-    with pytest.raises(InputError, match="bad.json: extension"):
+    with pytest.raises(InputError, match="bad.json: extension: missing"):
         read_report(tmp_path / "bad.json")
     (tmp_path / "nan.json").write_text("{")
     with pytest.raises(InputError, match="nan.json"):

@@ -317,17 +317,9 @@ REPORT_KEYS = ("channels", "extension", "sensor_gains", "training_repeats")
 def read_report(path) -> dict:
     """A macro diagnosis report (``results/diagnosis/macro.json``), its top-level keys checked."""
     from roadtex.errors import InputError
+    from roadtex.tables.records import read_json_records
 
-    try:
-        with open(path) as fh:
-            report = json.load(fh)
-    except (OSError, json.JSONDecodeError) as err:
-        raise InputError(path, "", f"a JSON diagnosis report ({err})") from err
-    if not isinstance(report, dict):
-        raise InputError(path, "", "a JSON object")
-    for key in REPORT_KEYS:
-        if key not in report:
-            raise InputError(path, key, "present (a macro diagnosis report)")
+    report = read_json_records([path], REPORT_KEYS, "macro diagnosis report")[0]
     gains = report["sensor_gains"]
     if not isinstance(gains, dict) or not all(isinstance(g, (int, float)) and math.isfinite(g) and g > 0
                                               for g in gains.values()):

@@ -22,6 +22,8 @@ def read_json_records(paths, required, kind: str) -> list[dict]:
             rec = json.loads(Path(p).read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise InputError(p, "file", f"not a readable {kind} JSON ({exc})") from exc
+        if not isinstance(rec, dict):
+            raise InputError(p, "file", f"a {kind} must be a JSON object, got {type(rec).__name__}")
         missing = [k for k in required if k not in rec]
         if missing:
             raise InputError(p, missing[0], f"missing from the {kind}")
