@@ -228,6 +228,8 @@ diagnosis:
     friction_probe_mu: 0.5
     friction_mu_range: [0.05, 2.0]
     gain_segment_ratio: 2.0
+    crosstalk_sources: [fx_N, fy_N, fz_N]
+    crosstalk_max: 0.1
     profile_surfaces: [ramp_plate]
     profile_terms: 8
     profile_probe_mm: 1.0

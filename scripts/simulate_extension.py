@@ -19,16 +19,18 @@ from roadtex.vehicle.study import run_from_config
 with log_to(snakemake.log[0]) as log:
     p, inp = snakemake.params, snakemake.input
     segments = load_campaign(Path(inp.manifest).parent, check_files=False).sections[p.section]["segments"]
-    report = read_report(inp.diagnosis) if "diagnosis" in inp.keys() else {"extension": p.extension, "sensor_gains": {}}
+    sensitivity = {"extension": p.extension, "sensor_gains": {}, "sensor_crosstalk": {}}
+    report = read_report(inp.diagnosis) if "diagnosis" in inp.keys() else sensitivity
     ext = ModelExtension.from_dict(report["extension"], f"{getattr(inp, 'diagnosis', 'sensitivity run')}: extension")
-    gains = report["sensor_gains"]
+    gains, crosstalk = report["sensor_gains"], report["sensor_crosstalk"]
     log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s", p.section, p.res,
              p.speed_kmh, p.tyre, ext.as_dict(), gains)
     series, meta = run_from_config("trailer", load_npz(inp.grid), segments, p.vehicle, p.speed_kmh, p.tyre,
                                    extension=ext)
     if not meta["stable"]:
         raise RuntimeError(f"the run with extension {ext.as_dict()} was unstable: {meta['message']}")
-    series = apply_sensor_gains(series, meta["measured_wheel"], gains)
-    meta.update(section=p.section, road_resolution_mm=p.res, road_file=str(inp.grid), sensor_gains=gains)
+    series = apply_sensor_gains(series, meta["measured_wheel"], gains, crosstalk)
+    meta.update(section=p.section, road_resolution_mm=p.res, road_file=str(inp.grid), sensor_gains=gains,
+                sensor_crosstalk=crosstalk)
     write_atomic(snakemake.output.series, lambda fh: series.to_parquet(fh, index=False))
     write_atomic(snakemake.output.meta, lambda fh: json.dump(meta, fh, indent=2, sort_keys=True), binary=False)

@@ -36,7 +36,8 @@ CFG = {"tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "tyre_factor_r
        "friction_surfaces": ["ramp_plate"], "friction_probe_mu": 0.5, "friction_mu_range": [0.05, 2.0],
        "profile_surfaces": ["ramp_plate"], "profile_terms": 3, "profile_probe_mm": 1.0,
        "profile_max_amplitude_mm": 20.0, "training_repeats": 2,
-       "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0}
+       "channels": ["fz_N", "fy_N"], "profile_channel": "fz_N", "gain_segment_ratio": 2.0,
+       "crosstalk_sources": ["fx_N", "fy_N", "fz_N"], "crosstalk_max": 0.1}
 COMP = {"step_mm": 1.0, "max_shift_mm": 100, "exclude_start_m": 0.25}
 
 
@@ -137,12 +138,14 @@ def _world(seed=0):
     baseline = (series(base), {"measured_wheel": "left", "segments": SEGMENTS, "speed_kmh": 5.0})
     sensitivities = {n: series({ch: base[ch] + v[ch] for ch in base}) for n, v in sens.items()}
 
-    def measured(effects: dict, n=4, noise_N=5.0, gains=None):
+    def measured(effects: dict, n=4, noise_N=5.0, gains=None, leaks=None):
         out = []
         for r in range(1, n + 1):
             chans = {ch: base[ch] + sum(a * sens[name][ch] for name, a in effects.items()) for ch in base}
             for ch, g in (gains or {}).items():
                 chans[ch] = g(x) * chans[ch]
+            for target, (source, k) in (leaks or {}).items():
+                chans[target] = chans[target] + k * chans[source]
             chans = {ch: v + noise_N * rng.standard_normal(x.size) for ch, v in chans.items()}
             # The light gate's start error: the log's distances are off by up to 2 cm.
             shift = rng.uniform(-0.02, 0.02)
@@ -249,7 +252,9 @@ def test_too_few_held_out_repeats_is_an_error_and_gains_apply_to_the_measured_wh
     with pytest.raises(ValueError, match="no column 'right_fz_N'"):
         apply_sensor_gains(baseline[0], "right", {"fz_N": 1.1})
     cands, base = macro_candidates(CFG, SEGMENTS)
-    assert [c.name for c in cands] == ["sensor_gain", "surface_friction[ramp_plate]", "segment_profile[ramp_plate]"]
+    assert [c.name for c in cands] == ["sensor_gain", "crosstalk[fx_N]", "crosstalk[fy_N]", "crosstalk[fz_N]",
+                                       "surface_friction[ramp_plate]", "segment_profile[ramp_plate]"]
+    assert "crosstalk[fz_N]" not in [c.name for c in macro_candidates(CFG, SEGMENTS, channel="fz_N")[0]]
     assert base.parameters == ["tyre-vertical_stiffness_N_per_m"]
 
 
@@ -278,3 +283,16 @@ def test_a_ramp_the_runs_leave_half_way_gets_no_profile_but_the_others_still_run
     assert fz["accepted"][0]["name"] == "segment_profile[ramp_plate]"
     assert set(fz["accepted"][0]["physical"]["coefficients_m"]) == {"on_ramp"}
     assert any(v["name"] == "surface_friction[ramp_plate]" for v in fz["rounds"])
+
+
+def test_a_leak_of_fz_into_fy_is_found_with_its_coefficient():
+    baseline, sens, measured = _world(10)
+    rep = _diagnose(baseline, sens, measured({}, leaks={"fy_N": ("fz_N", 0.02)}))
+    fy = rep["channels"]["fy_N"]
+    assert fy["accepted"][0]["name"] == "crosstalk[fz_N]"
+    assert abs(fy["accepted"][0]["physical"]["coefficient"] - 0.02) < 0.25 * 0.02
+    assert rep["sensor_crosstalk"] == {"fy_N": {"fz_N": pytest.approx(0.02, rel=0.25)}}
+    assert rep["channels"]["fz_N"]["accepted"] == []
+    s = apply_sensor_gains(baseline[0], "left", {}, rep["sensor_crosstalk"])
+    np.testing.assert_allclose(s["left_fy_N"], baseline[0]["left_fy_N"] + rep["sensor_crosstalk"]["fy_N"]["fz_N"]
+                               * baseline[0]["left_fz_N"])

@@ -92,6 +92,16 @@ def test_a_stiffer_tyre_is_not_blamed_on_a_named_cause(site, tmp_path):
     assert refit["name"] == "baseline_refit" and refit["mean_gain_pct"] < 0.2
 
 
+def test_a_transducer_leak_of_fz_into_fy_is_found(site, tmp_path):
+    k = _draw(5, 0.01, 0.04)
+    rep = _diagnose(site, _measured(site, [{"name": "wft_crosstalk", "from": "fz_N", "to": "fy_N", "coefficient": k}],
+                                    tmp_path))
+    first = rep["channels"]["fy_N"]["accepted"][0]
+    assert first["name"] == "crosstalk[fz_N]"
+    assert abs(first["physical"]["coefficient"] - k) < 0.25 * k, (first["physical"], k)
+    assert rep["channels"]["fz_N"]["accepted"] == []
+
+
 def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):
     rep = _diagnose(site, _measured(site, [{"name": "ramp_unevenness", "rms_mm": 1.5, "min_wavelength_mm": 120,
                                             "max_wavelength_mm": 500},

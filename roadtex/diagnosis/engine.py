@@ -41,7 +41,7 @@ import numpy as np
 from roadtex.diagnosis import signatures
 from roadtex.tables.percentage_error import percentage_error
 
-__all__ = ["Candidate", "Case", "Gain", "LinearisedRefit", "Recalibration", "SegmentScale", "TimeLag", "Verdict",
+__all__ = ["Candidate", "Case", "Crosstalk", "Fixed", "Gain", "LinearisedRefit", "Recalibration", "SegmentScale", "TimeLag", "Verdict",
            "diagnose", "heldout_errors"]
 
 #: Default significance of a held-out gain in standard errors of the mean gain
@@ -111,6 +111,8 @@ class Candidate:
     region: str | None = None
     #: The baseline re-fit is scored like a candidate but is not a named cause.
     is_baseline = False
+    #: False: the candidate is scored (and, as the baseline, bars named causes) but cannot be accepted.
+    acceptable = True
 
     def fit(self, cases: Sequence[Case]) -> dict:  # pragma: no cover - interface
         raise NotImplementedError
@@ -162,10 +164,36 @@ def _correlation_inflation(resid: np.ndarray) -> float:
 def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
     """Least-squares ``m = g p`` (through the origin) and the standard error of ``g``
     (inflated for the residual's correlation, :func:`_correlation_inflation`)."""
-    g = float(np.dot(m, p) / np.dot(p, p))
+    pp = float(np.dot(p, p))
+    if not pp > 0:
+        raise ValueError("the regressor is identically zero")
+    g = float(np.dot(m, p) / pp)
     resid = m - g * p
     var = float(resid @ resid) / max(m.size - 1, 1) / float(p @ p) * _correlation_inflation(resid)
     return g, math.sqrt(var)
+
+
+class Fixed(Candidate):
+    """A candidate with parameters fitted elsewhere (another channel's training cases): scored, not re-fitted.
+
+    One road profile or one tyre explains every channel: fitted where the
+    cause shows first (the vertical force for heights), it is then judged on
+    the other channels as it is.
+    """
+
+    def __init__(self, candidate: Candidate, params: dict, note: str):
+        self.candidate, self.params, self.note = candidate, dict(params), note
+        self.name, self.region, self.is_baseline = candidate.name, candidate.region, candidate.is_baseline
+        self.signature = f"{candidate.signature} ({note})"
+
+    def fit(self, cases):
+        return dict(self.params)
+
+    def apply(self, case, params):
+        return self.candidate.apply(case, params)
+
+    def check(self, cases, params):
+        return self.candidate.check(cases, params)
 
 
 class Recalibration(Candidate):
@@ -296,6 +324,62 @@ class Gain(Candidate):
 
     def apply(self, case, params):
         return params["gain"] * case.predicted
+
+
+class Crosstalk(Candidate):
+    """The transducer leaks ``coefficient`` times another channel's load into this one.
+
+    The case carries the other channel's prediction in ``meta["cross"][source]``.
+    Signature check, as for a gain: the coefficient fitted on the runs' mean
+    loads and on the mean-removed signals must agree within a factor ``ratio``
+    (a leak passes the static and the dynamic load alike), and ``|coefficient|``
+    must stay under ``max_coefficient`` (1-5 % is typical of transducers).
+    """
+
+    signature = "residual proportional to another channel's load, its static and dynamic parts alike"
+
+    def __init__(self, source: str, max_coefficient: float = 0.1, ratio: float = 2.0):
+        self.source, self.max_coefficient, self.ratio = source, float(max_coefficient), float(ratio)
+        self.name = f"crosstalk[{source}]"
+
+    def _source(self, case):
+        try:
+            return np.asarray(case.meta["cross"][self.source], dtype=np.float64)
+        except KeyError as err:
+            raise ValueError(f"case {case.case_id} carries no {self.source} prediction") from err
+
+    def fit(self, cases):
+        r, q, r_mean, q_mean, r_fl, q_fl = [], [], [], [], [], []
+        for c in cases:
+            src = self._source(c)
+            use = np.isfinite(c.measured) & np.isfinite(c.predicted) & np.isfinite(src)
+            rr, qq = (c.measured - c.predicted)[use], src[use]
+            r.append(rr)
+            q.append(qq)
+            r_mean.append(rr.mean())
+            q_mean.append(qq.mean())
+            r_fl.append(rr - rr.mean())
+            q_fl.append(qq - qq.mean())
+        if not r or sum(x.size for x in r) < 3:
+            raise ValueError("too few samples to fit")
+        k, se = _scale(np.concatenate(r), np.concatenate(q))
+        return {"coefficient": k, "coefficient_se": se,
+                "coefficient[static]": _scale(np.asarray(r_mean), np.asarray(q_mean))[0],
+                "coefficient[fluctuation]": _scale(np.concatenate(r_fl), np.concatenate(q_fl))[0]}
+
+    def apply(self, case, params):
+        return case.predicted + params["coefficient"] * self._source(case)
+
+    def check(self, cases, params):
+        k = params["coefficient"]
+        if abs(k) > self.max_coefficient:
+            return f"|coefficient| {abs(k):.3g} over {self.max_coefficient:g}: not a transducer leak"
+        off = {n: params[n] for n in ("coefficient[static]", "coefficient[fluctuation]")
+               if not (k / self.ratio <= params[n] <= k * self.ratio or k * self.ratio <= params[n] <= k / self.ratio)}
+        if off:
+            return (f"the leak differs between the static and dynamic load "
+                    f"({', '.join(f'{n} {v:.3g}' for n, v in off.items())} against {k:.3g})")
+        return None
 
 
 def _shift(y: np.ndarray, samples: float) -> np.ndarray:
@@ -465,6 +549,9 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
         base = _score(baseline, train, held, before, z, min_gain_pct)
         if baseline_used:
             base.passed, base.reason = False, "already applied"
+        bar_only = base.passed and not baseline.acceptable
+        if bar_only:
+            base.reason += "; scored as the bar only, not a finding on this channel"
         verdicts = [_score(c, train, held, before, z, min_gain_pct) for c in pool]
         round_record = [dict(base.as_dict(), round=k, baseline=True)]
         best, best_cand = None, None
@@ -476,7 +563,9 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
             if v.passed and (best is None or v.mean_gain_pct > best.mean_gain_pct):
                 best, best_cand = v, cand
         rounds += round_record
-        if base.passed and (best is None or base.mean_gain_pct >= best.mean_gain_pct):
+        if bar_only:
+            pass
+        elif base.passed and (best is None or base.mean_gain_pct >= best.mean_gain_pct):
             # Re-tuning the model's own parameters explains the residual best: mis-calibration.
             best, best_cand = base, baseline
         if best is None:

@@ -15,6 +15,8 @@ candidate                  extension                                      sensit
 ``segment_profile[<s>]``   half-sine height series on the segments of     one per term and segment
                            surface ``s`` the pipeline modelled (ramps)
 ``sensor_gain``            the transducer reads ``g`` times the load      none
+``crosstalk[<source>]``    the transducer leaks ``k`` times another       none (the source's simulation)
+                           channel's load into this one
 ========================== ============================================== ===============================
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
@@ -37,7 +39,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from roadtex.diagnosis.engine import Case, Gain, LinearisedRefit, diagnose
+from roadtex.diagnosis.engine import Case, Crosstalk, Fixed, Gain, LinearisedRefit, diagnose
 from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
@@ -98,11 +100,14 @@ def _bounds(value_range, probe: float, base: float = 1.0) -> tuple[float, float]
 
 
 def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
-                     profile_segments: Sequence[Mapping] | None = None) -> tuple[list, LinearisedRefit]:
+                     profile_segments: Sequence[Mapping] | None = None,
+                     channel: str | None = None) -> tuple[list, LinearisedRefit]:
     """The named candidates and the baseline re-fit of the macro diagnosis.
 
     ``profile_segments`` limits the profile candidates to those segments (the
-    ones every run covers whole); default all.
+    ones every run covers whole); default all. ``channel``: the channel
+    diagnosed (it gets a cross-talk candidate from every other configured
+    source channel).
     """
     runs = sensitivity_runs(cfg, segments)
     prof = list(segments if profile_segments is None else profile_segments)
@@ -110,6 +115,8 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
     baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
                                       for n in tyre})
     cands = [Gain(ratio=float(cfg["gain_segment_ratio"]))]
+    cands += [Crosstalk(src, float(cfg["crosstalk_max"]), float(cfg["gain_segment_ratio"]))
+              for src in cfg["crosstalk_sources"] if src != channel]
     for surface in cfg["friction_surfaces"]:
         a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"], DEFAULT_MU)
         cands.append(LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
@@ -129,7 +136,7 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
 
 def macro_cases(measured: Sequence[tuple[pd.DataFrame, Mapping]], baseline: tuple[pd.DataFrame, Mapping],
                 sensitivities: Mapping[str, pd.DataFrame], channel: str, training_repeats: int,
-                comparison: Mapping) -> list[Case]:
+                comparison: Mapping, cross_channels=()) -> list[Case]:
     """One case per measured repeat for ``channel``; repeats ``<= training_repeats`` train."""
     sim, sim_meta = baseline
     cases = []
@@ -139,7 +146,7 @@ def macro_cases(measured: Sequence[tuple[pd.DataFrame, Mapping]], baseline: tupl
                                   training=rep <= training_repeats, step_m=float(comparison["step_mm"]) * 1e-3,
                                   max_shift_m=float(comparison["max_shift_mm"]) * 1e-3,
                                   exclude_start_m=float(comparison["exclude_start_m"]),
-                                  sensitivities=sensitivities))
+                                  sensitivities=sensitivities, cross_channels=cross_channels))
         cases[-1].meta["repeat"] = rep
     if sum(not c.training for c in cases) < 2 or not any(c.training for c in cases):
         raise ValueError(f"the macro diagnosis needs training repeats and at least two held-out repeats: "
@@ -181,6 +188,9 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
         out["rms_mm"] = math.sqrt(mean_square / length) * 1e3 if length > 0 else float("nan")
     elif name == "sensor_gain":
         out = {"gain": p["gain"], "gain_se": p["gain_se"]}
+    elif name.startswith("crosstalk["):
+        out = {"source": name[len("crosstalk["):-1], "coefficient": p["coefficient"],
+               "coefficient_se": p["coefficient_se"]}
     return out
 
 
@@ -220,27 +230,45 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
     if missing:
         raise ValueError(f"sensitivity runs missing: {sorted(missing)}")
     out = {"channels": {}, "training_repeats": int(cfg["training_repeats"]), "profile_channel": cfg["profile_channel"]}
-    for channel in cfg["channels"]:
+    pc = cfg["profile_channel"]
+    channels = list(cfg["channels"])
+    for channel in channels:
         if channel not in CHANNELS:
             raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")
-        cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison)
+    # The channel that sees heights goes first: a road profile or a tyre re-fit is fitted there
+    # and judged on the other channels as it is (one road, one tyre).
+    order = ([pc] if pc in channels else []) + [c for c in channels if c != pc]
+    from_profile = {}
+    results = {}
+    for channel in order:
+        cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison,
+                            cross_channels=cfg["crosstalk_sources"])
         usable, uncovered = _covered(cases, segments, cfg)
         out["uncovered_segments"] = uncovered
-        cands, base = macro_candidates(cfg, segments, profile_segments=usable)
+        cands, base = macro_candidates(cfg, segments, profile_segments=usable, channel=channel)
+        if channel != pc:
+            note = f"fitted on {pc}"
+            cands = [Fixed(c, from_profile[c.name], note) if c.name in from_profile else c for c in cands
+                     if not c.name.startswith("segment_profile[") or c.name in from_profile]
+            base.acceptable = False
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+        if channel == pc:
+            from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith("segment_profile[")}
         for v in res["accepted"]:
             v["physical"] = _physical(v, cfg, runs, usable)
         for v in res["rounds"]:
             v["physical"] = _physical(v, cfg, runs, usable) if v["params"] else {}
         res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
                          "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
-        out["channels"][channel] = res
-    out["extension"], out["sensor_gains"] = extended_model(out["channels"], cfg)
+        results[channel] = res
+    out["channels"] = {c: results[c] for c in channels}
+    out["extension"], out["sensor_gains"], out["sensor_crosstalk"] = extended_model(out["channels"], cfg)
     return out
 
 
-def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict, dict]:
-    """The extended model of the accepted causes, and the accepted sensor gains per channel.
+def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict, dict, dict]:
+    """The extended model of the accepted causes, the accepted sensor gains per channel and the
+    accepted cross-talk (``target -> {source: coefficient}``).
 
     Geometry and the tyre re-fit come from the channel that sees heights
     (``cfg["profile_channel"]``); a surface's friction from the channel where
@@ -249,13 +277,15 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted on another channel is evidence, not part of the model).
     """
     ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}}
-    gains, best_mu = {}, {}
+    gains, best_mu, crosstalk = {}, {}, {}
     for channel, res in channels.items():
         for v in res["accepted"]:
             name, phys = v["name"], v["physical"]
             v["used_in_extension"] = True
             if name == "sensor_gain":
                 gains[channel] = phys["gain"]
+            elif name.startswith("crosstalk["):
+                crosstalk.setdefault(channel, {})[phys["source"]] = phys["coefficient"]
             elif name.startswith("surface_friction["):
                 surface = name[len("surface_friction["):-1]
                 if surface not in best_mu or v["mean_gain_pct"] > best_mu[surface][0]:
@@ -273,14 +303,22 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                 # Geometry and the tyre come from the channel that sees heights; here only evidence.
                 v["used_in_extension"] = False
     ext["surface_mu"] = {s: mu for s, (_, mu, _) in best_mu.items()}
-    return ext, gains
+    return ext, gains, crosstalk
 
 
-def apply_sensor_gains(series: pd.DataFrame, wheel: str, gains: Mapping[str, float]) -> pd.DataFrame:
-    """The series as the transducer would log it: ``<wheel>_<channel>`` times its accepted gain."""
-    if not gains:
+def apply_sensor_gains(series: pd.DataFrame, wheel: str, gains: Mapping[str, float],
+                       crosstalk: Mapping[str, Mapping[str, float]] | None = None) -> pd.DataFrame:
+    """The series as the transducer would log it: ``<wheel>_<channel>`` plus its accepted cross-talk
+    from the other channels' loads, times its accepted gain."""
+    if not gains and not crosstalk:
         return series
     out = series.copy()
+    for target, sources in (crosstalk or {}).items():
+        for source, k in sources.items():
+            for ch in (target, source):
+                if f"{wheel}_{ch}" not in series.columns:
+                    raise ValueError(f"cross-talk {source} -> {target}: the series has no column {wheel}_{ch!r}")
+            out[f"{wheel}_{target}"] = out[f"{wheel}_{target}"] + float(k) * series[f"{wheel}_{source}"]
     for channel, g in gains.items():
         col = f"{wheel}_{channel}"
         if col not in out.columns:
@@ -311,7 +349,7 @@ def report_json(report: Mapping) -> str:
     return json.dumps(_plain(report), indent=1, sort_keys=True, allow_nan=False)
 
 
-REPORT_KEYS = ("channels", "extension", "sensor_gains", "training_repeats")
+REPORT_KEYS = ("channels", "extension", "sensor_gains", "sensor_crosstalk", "training_repeats")
 
 
 def read_report(path) -> dict:
@@ -324,6 +362,10 @@ def read_report(path) -> dict:
     if not isinstance(gains, dict) or not all(isinstance(g, (int, float)) and math.isfinite(g) and g > 0
                                               for g in gains.values()):
         raise InputError(path, "sensor_gains", f"a mapping of channel to a finite gain > 0, got {gains!r}")
+    xt = report["sensor_crosstalk"]
+    if not isinstance(xt, dict) or not all(isinstance(v, dict) and all(
+            isinstance(k, (int, float)) and math.isfinite(k) for k in v.values()) for v in xt.values()):
+        raise InputError(path, "sensor_crosstalk", f"a mapping target -> {{source: finite coefficient}}, got {xt!r}")
     if not isinstance(report["extension"], dict):
         raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics)")
     return report

@@ -50,7 +50,7 @@ def _channel(series: pd.DataFrame, wheel: str, channel: str) -> pd.DataFrame:
 def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, simulated: pd.DataFrame,
                  simulated_meta: Mapping, channel: str, *, training: bool, step_m: float = 1e-3,
                  max_shift_m: float = 0.1, exclude_start_m: float = 0.25,
-                 sensitivities: Mapping | None = None) -> Case:
+                 sensitivities: Mapping | None = None, cross_channels=()) -> Case:
     """One channel of a measured run against its simulation as a :class:`~roadtex.diagnosis.engine.Case`.
 
     Parameters
@@ -70,12 +70,16 @@ def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, s
     sensitivities : mapping, optional
         ``parameter -> simulated series`` of re-simulations with that
         parameter perturbed (same run otherwise).
+    cross_channels : sequence of str
+        Other channels whose simulated signals the case carries (for a
+        cross-talk candidate: the transducer leaking one channel into another).
 
     Returns
     -------
     Case
         ``meta`` holds ``offset_m`` (added to the measured distance),
-        ``speed_kmh``, ``distance_m`` (the grid) and ``sensitivities``.
+        ``speed_kmh``, ``distance_m`` (the grid), ``sensitivities`` and
+        ``cross`` (``channel -> simulated signal`` on the grid).
     """
     wm, ws = measured_meta["measured_wheel"], simulated_meta["measured_wheel"]
     sim_fz, meas_fz = _channel(simulated, ws, "fz_N"), _channel(measured, wm, "fz_N")
@@ -97,8 +101,13 @@ def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, s
     p = resample_on_distance(sim, [channel], grid)[channel].to_numpy()
     sens = {name: resample_on_distance(s, [channel], grid)[channel].to_numpy() - p
             for name, s in sens_series.items()}
+    cross = {}
+    for other in cross_channels:
+        if other != channel:
+            cross[other] = resample_on_distance(_channel(simulated, ws, other), [other], grid)[other].to_numpy()
     speed_m_s = float(measured_meta["speed_kmh"]) / 3.6
     return Case(case_id, training, step_m, m, p, time_step_s=step_m / speed_m_s,
                 labels=segment_labels(grid, simulated_meta.get("segments", [])),
                 meta={"offset_m": float(offset), "speed_kmh": float(measured_meta["speed_kmh"]),
-                      "distance_m": grid, "sensitivities": sens, "channel": channel})
+                      "distance_m": grid, "sensitivities": sens, "channel": channel,
+                      "cross": cross})

@@ -632,6 +632,12 @@ properties:
             maxItems: 2
             default: [0.05, 2.0]
             description: A fitted friction coefficient outside this range is unphysical and its candidate rejected.
+          crosstalk_sources:
+            type: array
+            items: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m]}
+            default: [fx_N, fy_N, fz_N]
+            description: "Channels whose load may leak into another: each diagnosed channel gets a cross-talk candidate from each of these but itself."
+          crosstalk_max: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.1, description: "A fitted leak above this fraction of the source channel is not a transducer's cross-talk (1-5 % is typical)."}
           gain_segment_ratio: {type: number, exclusiveMinimum: 1, default: 2.0, description: "A sensor gain's departure from 1 fitted inside each segment must lie within this factor of the global departure, on the same side (a transducer does not know the surface it is on)."}
           profile_surfaces:
             type: array
