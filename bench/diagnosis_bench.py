@@ -6,8 +6,8 @@ Usage (from the repository root)::
 
 Each case draws, from its own seed, one of: nothing (null), wavy ramps
 (``ramp_unevenness``, 0.8-2.5 mm rms), a transducer gain on Fz (3-10 %, either
-sign), a stiffer or softer tyre (15-40 %), a ramp-plate friction change
-(0.3-0.6), or wavy ramps with a gain. The measured world is the test config's
+sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
+(15-40 %), a ramp-plate friction change (0.3-0.6), or wavy ramps with a gain. The measured world is the test config's
 short block (roadtex/site/trials.py: the model is the block's true geometry,
 so a null case differs from the model by noise, track and start only), four
 repeats (two train, two judge). Per case the table records the truth, what the
@@ -36,11 +36,14 @@ import yaml
 from roadtex.site.trials import trial_site
 
 REPO = Path(__file__).resolve().parents[1]
-KINDS = ("null", "ramp_unevenness", "wft_gain", "tyre_calibration", "ramp_friction", "ramp_unevenness+wft_gain")
+KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibration", "ramp_friction",
+         "ramp_unevenness+wft_gain")
 #: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
-         "tyre_calibration": "baseline_refit", "ramp_friction": "surface_friction[ramp_plate]"}
-DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "tyre_calibration": False, "ramp_friction": False}
+         "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
+         "ramp_friction": "surface_friction[ramp_plate]"}
+DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": False,
+              "ramp_friction": False}
 
 
 def _merge(base, over):
@@ -63,6 +66,10 @@ def draw_case(k: int) -> dict:
         gain = float(1 + rng.choice([-1, 1]) * rng.uniform(0.03, 0.10))
         effects.append({"name": "wft_gain", "channel": "fz_N", "gain": gain})
         truth["wft_gain"] = gain
+    if kind == "wft_crosstalk":
+        k_leak = float(rng.choice([-1, 1]) * rng.uniform(0.01, 0.04))
+        effects.append({"name": "wft_crosstalk", "from": "fz_N", "to": "fy_N", "coefficient": k_leak})
+        truth["wft_crosstalk"] = k_leak
     if kind == "tyre_calibration":
         f = float(1 + rng.choice([-1, 1]) * rng.uniform(0.15, 0.4))
         effects.append({"name": "tyre_calibration", "stiffness_factor": f})
@@ -84,6 +91,8 @@ def _value(v):
         return p["vertical_stiffness_N_per_m"]["factor"]
     if v["name"].startswith("surface_friction"):
         return p["mu"]
+    if v["name"].startswith("crosstalk["):
+        return p["coefficient"]
     return float("nan")
 
 
@@ -116,7 +125,7 @@ def score(case: dict, report: dict) -> dict:
     return row
 
 
-def main(n_cases: int = 54, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
+def main(n_cases: int = 56, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
     full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
@@ -154,5 +163,5 @@ def main(n_cases: int = 54, out: str = "results/tables/diagnosis_benchmark.csv")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 54,
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 56,
          sys.argv[2] if len(sys.argv) > 2 else "results/tables/diagnosis_benchmark.csv")
