@@ -11,15 +11,16 @@ sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
 short block (roadtex/site/trials.py: the model is the block's true geometry,
 so a null case differs from the model by noise, track and start only), four
 repeats (two train, two judge). Per case the table records the truth, what the
-diagnosis accepted on Fz and Fy, whether the first cause is the hidden one
-(a *hit*), whether anything was claimed in a null case or anything other than
-the hidden causes (a *false claim*), and the main parameter's relative error.
+diagnosis accepted on Fz and Fy, whether every detectable hidden effect is named
+on its channel with a hidden cause first there (a *hit*), whether anything other
+than the hidden causes was claimed (a *false claim*; in a null case, anything),
+and the main parameter's relative error (of the departure from 1 for gains and
+factors).
 
 Writes ``results/tables/diagnosis_benchmark.csv`` (or ``out_csv``) and prints
-the summary for docs/performance.md and docs/diagnosis.md. Effects below what
-the runs can see (the tyre, the friction) are expected to be missed: a miss
-there is reported as ``detectable = False``, not counted against the hit rate,
-and any claim in them still counts as false unless it is the hidden cause.
+the summary for docs/performance.md and docs/diagnosis.md. The ramp friction
+change is below what the runs can see: its cases are ``detectable = False``,
+not counted in the hit rate, and any claim in them still counts as false.
 """
 
 from __future__ import annotations
@@ -42,7 +43,10 @@ KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibrati
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
          "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
          "ramp_friction": "surface_friction[ramp_plate]"}
-DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": False,
+#: The channel each effect shows on.
+CHANNEL = {"ramp_unevenness": "fz_N", "wft_gain": "fz_N", "wft_crosstalk": "fy_N", "tyre_calibration": "fz_N",
+           "ramp_friction": "fy_N"}
+DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": True,
               "ramp_friction": False}
 
 
@@ -105,7 +109,6 @@ def _rel_error(name, got, true):
 
 def score(case: dict, report: dict) -> dict:
     accepted = {ch: [v["name"] for v in res["accepted"]] for ch, res in report["channels"].items()}
-    fz = report["channels"]["fz_N"]["accepted"]
     hidden = {NAMES[e] for e in case["truth"]}
     claimed = {n for names in accepted.values() for n in names}
     row = {"case": case["case"], "kind": case["kind"], "truth": case["truth"], "accepted_fz": accepted["fz_N"],
@@ -114,7 +117,9 @@ def score(case: dict, report: dict) -> dict:
            "heldout_after_pct": report["channels"]["fz_N"]["error_after_pct"]}
     detectable = [e for e in case["truth"] if DETECTABLE[e]]
     row["detectable"] = bool(detectable)
-    row["hit"] = bool(detectable) and bool(fz) and fz[0]["name"] in {NAMES[e] for e in detectable}
+    # A hit: every detectable hidden effect is named on its channel, and the first cause named there is hidden.
+    row["hit"] = bool(detectable) and all(
+        NAMES[e] in accepted[CHANNEL[e]] and accepted[CHANNEL[e]][0] in hidden for e in detectable)
     errs = []
     for e, true in case["truth"].items():
         found = [v for ch in ("fz_N", "fy_N") for v in report["channels"][ch]["accepted"] if v["name"] == NAMES[e]]

@@ -78,10 +78,11 @@ def test_a_transducer_gain_is_found(site, tmp_path):
 
 
 def test_a_stiffer_tyre_is_not_blamed_on_a_named_cause(site, tmp_path):
-    """At 5 km/h over the block a 15-40 % stiffer tyre moves the held-out Fz error by a few hundredths
+    """At 5 km/h over the block a 15-25 % stiffer tyre moves the held-out Fz error by a few hundredths
     of a point (Fz is mostly the static load): below the noise floor of the repeats. The diagnosis must
-    then claim nothing, and if the re-fit does pass it must have the right stiffness."""
-    factor = _draw(3, 1.15, 1.4)
+    then claim nothing, and if the re-fit does pass it must have the right stiffness. (From about 30 %
+    the re-fit is found: bench/diagnosis_bench.py.)"""
+    factor = _draw(3, 1.15, 1.25)
     rep = _diagnose(site, _measured(site, [{"name": "tyre_calibration", "stiffness_factor": factor}], tmp_path))
     for ch, res in rep["channels"].items():
         assert all(v["name"] == "baseline_refit" for v in res["accepted"]), (ch, res["accepted"])
