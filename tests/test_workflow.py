@@ -4,6 +4,7 @@ processing on a campaign copy without truth/, and the real OpenCRG road through 
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -270,3 +271,29 @@ def test_real_opencrg_road_through_all_road_rules(tmp_path):
     # a real Belgian block is far rougher than a smooth road: class E or rougher
     assert set(table["iso_class"]) <= set("EFGH")
     assert not (tmp_path / "results" / "validation").exists()
+
+
+def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
+    """Dry runs: the test config's one repeat skips the diagnosis with a message; four repeats plan one
+    sensitivity job per perturbed term, the diagnosis, the extended run and its figure; a baseline run
+    the study does not have is refused before any job."""
+    def dry(extra):
+        cfg = tmp_path / "extra.yaml"
+        cfg.write_text(yaml.safe_dump(extra))
+        return subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--quiet", "rules", "--configfile",
+                               str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True,
+                              cwd=tmp_path)
+
+    one = dry({})
+    assert one.returncode == 0, one.stderr
+    assert "the macro diagnosis is skipped (1 measured trailer repeats" in one.stderr
+    assert "diagnose_macro" not in one.stdout
+    four = dry({"campaign": {"wft": {"repeats": 4}}})
+    assert four.returncode == 0, four.stderr
+    counts = dict(re.findall(r"^(\w+)\s+(\d+)$", four.stdout, flags=re.M))
+    # 2 tyre parameters + 1 friction probe + 8 terms on each of the 2 ramps
+    assert counts.get("diagnosis_sensitivity") == "19", four.stdout
+    assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == "1"
+    bad = dry({"campaign": {"wft": {"repeats": 4}}, "diagnosis": {"macro": {"tyre_resolution": "double"}}})
+    assert bad.returncode != 0 and "no trailer run at 1 mm" in bad.stdout + bad.stderr
+    assert not (tmp_path / "results").exists()
