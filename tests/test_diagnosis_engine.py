@@ -181,3 +181,29 @@ def test_diagnose_needs_held_out_cases():
     with pytest.raises(ValueError, match="held-out"):
         diagnose(cases, CANDIDATES, BASELINE)
     assert math.isfinite(cases[0].error_pct())
+
+
+def test_a_baseline_that_only_bars_is_never_accepted_but_still_bars():
+    # The re-fit explains the residual (a mis-calibration); marked bar-only it is not a finding, and the
+    # weaker named causes it beats stay rejected.
+    base = LinearisedRefit(["stiffness"])
+    base.acceptable = False
+    out = diagnose(make_cases(lambda p, dt: p + 0.6 * sensitivity(p), 61), CANDIDATES, base)
+    assert out["accepted"] == []
+    first = [v for v in out["rounds"] if v["round"] == 0]
+    assert first[0]["baseline"] and first[0]["passed"] and "bar only" in first[0]["reason"]
+    assert all(not v["passed"] for v in first[1:])
+
+
+def test_a_fixed_candidate_is_judged_with_the_parameters_fitted_elsewhere():
+    from roadtex.diagnosis.engine import Fixed
+    gain = 1.05
+    cases = make_cases(lambda p, dt: gain * p, 71)
+    right = diagnose(cases, [Fixed(Gain(), {"gain": gain, "gain_se": 0.0}, "fitted elsewhere")], BASELINE)
+    assert right["accepted"][0]["name"] == "sensor_gain" and right["accepted"][0]["params"]["gain"] == gain
+    # The same candidate with the wrong parameters does not gain: it is not re-fitted to the data (what
+    # the gain leaves is then the re-fit's).
+    wrong = diagnose(cases, [Fixed(Gain(), {"gain": 0.95, "gain_se": 0.0}, "fitted elsewhere")], BASELINE)
+    assert all(a["name"] == "baseline_refit" for a in wrong["accepted"])
+    verdict = next(v for v in wrong["rounds"] if v["name"] == "sensor_gain")
+    assert verdict["mean_gain_pct"] < 0 and verdict["params"]["gain"] == 0.95
