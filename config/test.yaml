@@ -18,7 +18,8 @@ campaign:
     sensor_scale: 0.5
     calibration: {views: 12, spacing_mm: 20, circle_diameter_mm: 10}
     odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
-  # One measured trailer run at half tyre resolution (the full study: two, double).
+  # One measured trailer run at half tyre resolution (the full study: four, double); with one
+  # repeat the diagnosis is skipped (it needs diagnosis.macro.training_repeats + 2).
   wft: {repeats: 1, tyre_resolution: half, start_x_m: -0.5}
   # The micro campaign in miniature (tests/test_micro_campaign.py generates it, about 10 s):
   # 80 mm strips (48 mm drags), one displacement per surface, two speeds and a

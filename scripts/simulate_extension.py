@@ -19,8 +19,10 @@ from roadtex.vehicle.study import run_from_config
 with log_to(snakemake.log[0]) as log:
     p, inp = snakemake.params, snakemake.input
     segments = load_campaign(Path(inp.manifest).parent, check_files=False).sections[p.section]["segments"]
-    sensitivity = {"extension": p.extension, "sensor_gains": {}, "sensor_crosstalk": {}}
-    report = read_report(inp.diagnosis) if "diagnosis" in inp.keys() else sensitivity
+    if "diagnosis" in inp.keys():
+        report = read_report(inp.diagnosis)
+    else:  # a sensitivity run: the extension from the rule, no sensor model
+        report = {"extension": p.extension, "sensor_gains": {}, "sensor_crosstalk": {}}
     ext = ModelExtension.from_dict(report["extension"], f"{getattr(inp, 'diagnosis', 'sensitivity run')}: extension")
     gains, crosstalk = report["sensor_gains"], report["sensor_crosstalk"]
     log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s", p.section, p.res,
