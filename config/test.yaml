@@ -18,9 +18,9 @@ campaign:
     sensor_scale: 0.5
     calibration: {views: 12, spacing_mm: 20, circle_diameter_mm: 10}
     odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
-  # One measured trailer run at half tyre resolution (the full study: four, double); with one
-  # repeat the diagnosis is skipped (it needs diagnosis.macro.training_repeats + 2).
-  wft: {repeats: 1, tyre_resolution: half, start_x_m: -0.5}
+  # Four measured trailer runs at half tyre resolution (the full study: four, double), so the
+  # diagnosis runs (it needs diagnosis.macro.training_repeats + 2).
+  wft: {repeats: 4, tyre_resolution: half, start_x_m: -0.5}
   # The micro campaign in miniature (tests/test_micro_campaign.py generates it, about 10 s):
   # 80 mm strips (48 mm drags), one displacement per surface, two speeds and a
   # 0.1 mm true surface.
@@ -47,3 +47,6 @@ vehicle:
 # One resampling per scan (the full study: five).
 friction:
   resolutions_mm: [0.24]
+# The diagnosis in miniature: two channels, two half-sine terms per ramp (7 sensitivity jobs).
+diagnosis:
+  macro: {channels: [fz_N, fy_N], profile_terms: 2}

@@ -4,6 +4,7 @@ processing on a campaign copy without truth/, and the real OpenCRG road through 
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -87,7 +88,7 @@ def test_vehicle_artefacts(generated):
     assert set(t2["tyre_resolution"]) == {"half", "double"} and set(t2["channel"]) == {"Fx", "Fy", "Fz"}
     assert list(t2.columns) == ["window", "channel", "tyre_resolution", "road_1mm_pct", "unstable_runs"]
     t4 = pd.read_csv(r / "tables" / "table4_trailer_sim_vs_experiment.csv")
-    assert (t4["n_repeats"] == 1).all()
+    assert (t4["n_repeats"] == 4).all()
     # the alignment found the light gate's start error, well inside the search range
     assert (t4.filter(like="max_abs_offset_mm") < 100).all().all()
     for name in ("table2_tyre_resolution", "quarter_car_speed", "table5_trailer_sim_vs_1mm_sim"):
@@ -99,6 +100,28 @@ def test_vehicle_artefacts(generated):
     for png in (r / "figures" / "vehicle").glob("*.png"):
         assert png.stat().st_size > 20_000
     assert len(list((r / "figures" / "vehicle").glob("*.png"))) == 5
+
+
+def test_diagnosis_artefacts(generated):
+    from roadtex.diagnosis.macro import read_report
+    r = generated / "results"
+    report = read_report(r / "diagnosis" / "macro.json")
+    assert set(report["channels"]) == {"fz_N", "fy_N"} and report["training_repeats"] == 2
+    for res in report["channels"].values():
+        assert [c["training"] for c in res["cases"]] == [True, True, False, False]
+        assert res["rounds"] and math.isfinite(res["error_before_pct"])
+        assert all(v["passed"] for v in res["accepted"])
+    # 2 tyre parameters + the ramp plate's friction + 2 terms on each ramp
+    assert len(list((r / "diagnosis" / "macro" / "sensitivity").glob("*/series.parquet"))) == 7
+    table = pd.read_csv(r / "tables" / "diagnosis_macro.csv")
+    assert set(table["channel"]) == {"fz_N", "fy_N"} and table["accepted"].sum() == sum(
+        len(v["accepted"]) for v in report["channels"].values())
+    ext = json.loads((r / "diagnosis" / "macro" / "extended" / "run.json").read_text())
+    assert ext["stable"] and ext["sensor_gains"] == report["sensor_gains"]
+    t4 = pd.read_csv(r / "tables" / "table4_trailer_sim_vs_experiment.csv")
+    assert t4[["road_1mm_heldout_pct", "extended_1mm_heldout_pct"]].notna().all().all()
+    png = r / "figures" / "diagnosis" / "macro.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
 
 
 FRICTION_TABLES = ("table6_concrete_displacement", "table7_concrete_resolution", "table8_paving_displacement",
@@ -274,9 +297,9 @@ def test_real_opencrg_road_through_all_road_rules(tmp_path):
 
 
 def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
-    """Dry runs: the test config's one repeat skips the diagnosis with a message; four repeats plan one
-    sensitivity job per perturbed term, the diagnosis, the extended run and its figure; a baseline run
-    the study does not have is refused before any job."""
+    """Dry runs: one repeat skips the diagnosis with a message; four repeats plan one sensitivity job per
+    perturbed term, the diagnosis, the extended run and its figure; a baseline run the study does not
+    have is refused before any job."""
     def dry(extra):
         cfg = tmp_path / "extra.yaml"
         cfg.write_text(yaml.safe_dump(extra))
@@ -284,16 +307,16 @@ def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
                                str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True,
                               cwd=tmp_path)
 
-    one = dry({})
+    one = dry({"campaign": {"wft": {"repeats": 1}}})
     assert one.returncode == 0, one.stderr
     assert "the macro diagnosis is skipped (1 measured trailer repeats" in one.stderr
     assert "diagnose_macro" not in one.stdout
-    four = dry({"campaign": {"wft": {"repeats": 4}}})
+    four = dry({"diagnosis": {"macro": {"profile_terms": 8}}})
     assert four.returncode == 0, four.stderr
     counts = dict(re.findall(r"^(\w+)\s+(\d+)$", four.stdout, flags=re.M))
     # 2 tyre parameters + 1 friction probe + 8 terms on each of the 2 ramps
     assert counts.get("diagnosis_sensitivity") == "19", four.stdout
     assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == "1"
-    bad = dry({"campaign": {"wft": {"repeats": 4}}, "diagnosis": {"macro": {"tyre_resolution": "double"}}})
+    bad = dry({"diagnosis": {"macro": {"tyre_resolution": "double"}}})
     assert bad.returncode != 0 and "no trailer run at 1 mm" in bad.stdout + bad.stderr
     assert not (tmp_path / "results").exists()
