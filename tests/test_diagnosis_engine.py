@@ -207,3 +207,25 @@ def test_a_fixed_candidate_is_judged_with_the_parameters_fitted_elsewhere():
     assert all(a["name"] == "baseline_refit" for a in wrong["accepted"])
     verdict = next(v for v in wrong["rounds"] if v["name"] == "sensor_gain")
     assert verdict["mean_gain_pct"] < 0 and verdict["params"]["gain"] == 0.95
+
+
+def test_scale_standard_error_holds_for_a_correlated_residual():
+    # For m = g p + e with AR(1) noise e (rho 0.9), the textbook standard error of g is about
+    # sqrt((1 - rho) / (1 + rho)) = 0.23 of the true spread; the inflated one must match the spread
+    # of g over many records.
+    from roadtex.diagnosis.engine import _scale
+    rng = np.random.default_rng(5)
+    rho, n = 0.9, 2000
+    p = band_limited(rng, n=n, width=5)
+    fits = []
+    for _ in range(300):
+        w = rng.standard_normal(n)
+        e = np.empty(n)
+        e[0] = w[0]
+        for i in range(1, n):
+            e[i] = rho * e[i - 1] + math.sqrt(1 - rho * rho) * w[i]
+        fits.append(_scale(1.05 * p + 50.0 * e, p))
+    g = np.array([f[0] for f in fits])
+    se = np.array([f[1] for f in fits])
+    assert g.mean() == pytest.approx(1.05, abs=3 * g.std() / math.sqrt(g.size))
+    assert np.median(se) == pytest.approx(g.std(), rel=0.2)

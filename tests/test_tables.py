@@ -18,6 +18,9 @@ def test_records_name_file_and_missing_key(tmp_path):
     assert err.value.field == "y"
     with pytest.raises(InputError, match="b.json"):
         read_json_records([tmp_path / "b.json"], ["x"], "thing")
+    (tmp_path / "c.json").write_text("[1, 2]")
+    with pytest.raises(InputError, match="c.json: file: a thing must be a JSON object, got list"):
+        read_json_records([tmp_path / "c.json"], ["x"], "thing")
 
 
 def test_road_summary_sorted_with_units(tmp_path):

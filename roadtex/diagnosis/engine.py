@@ -145,20 +145,33 @@ def _pooled(cases, region=None):
     return np.concatenate(m), np.concatenate(p)
 
 
-def _correlation_inflation(resid: np.ndarray) -> float:
-    """Variance inflation of a least-squares estimate from residuals correlated along the axis.
+def _autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
+    """Sample autocorrelation at lags 1..max_lag (FFT, mean not removed: the fits go through the origin)."""
+    x = np.where(np.isfinite(x), x, 0.0)
+    n = x.size
+    f = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[: max_lag + 1]
+    return acf[1:] / max(float(acf[0]), 1e-300)
+
+
+def _correlation_inflation(resid: np.ndarray, regressor: np.ndarray) -> float:
+    """Variance inflation of a least-squares coefficient when residual and regressor are both
+    correlated along the axis: ``1 + 2 sum_k rho_e(k) rho_x(k)`` (Bartlett), summed while the
+    products stay positive.
 
     The residuals of a measured record on a 1 mm grid are far from white
     (interpolated noise, unmodelled dynamics), so the textbook standard error
-    is too small; for an AR(1) residual with lag-one correlation ``rho`` the
-    effective sample count is ``n (1 - rho) / (1 + rho)``.
+    is too small (tests check the inflated one against the spread of fits over
+    simulated records).
     """
-    r = resid[np.isfinite(resid)]
-    if r.size < 3:
+    n = min(resid.size, regressor.size)
+    if n < 3:
         return 1.0
-    rho = float(np.dot(r[1:], r[:-1]) / max(float(np.dot(r, r)), 1e-300))
-    rho = min(max(rho, 0.0), 0.999)
-    return (1.0 + rho) / (1.0 - rho)
+    lags = max(1, min(n // 4, 2000))
+    prod = _autocorrelation(resid, lags) * _autocorrelation(regressor, lags)
+    stop = np.flatnonzero(prod <= 0)
+    total = float(prod[: stop[0] if stop.size else prod.size].sum())
+    return 1.0 + 2.0 * max(total, 0.0)
 
 
 def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
@@ -169,7 +182,7 @@ def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
         raise ValueError("the regressor is identically zero")
     g = float(np.dot(m, p) / pp)
     resid = m - g * p
-    var = float(resid @ resid) / max(m.size - 1, 1) / float(p @ p) * _correlation_inflation(resid)
+    var = float(resid @ resid) / max(m.size - 1, 1) / pp * _correlation_inflation(resid, p)
     return g, math.sqrt(var)
 
 
@@ -257,10 +270,12 @@ class LinearisedRefit(Candidate):
         X, y = np.vstack(rows), np.concatenate(rhs)
         a, *_ = np.linalg.lstsq(X, y, rcond=None)
         resid = y - X @ a
-        s2 = float(resid @ resid) / max(y.size - len(a), 1) * _correlation_inflation(resid)
+        s2 = float(resid @ resid) / max(y.size - len(a), 1)
         cov = np.linalg.pinv(X.T @ X) * s2
+        # Each coefficient's variance inflated with its own regressor's correlation.
+        infl = [_correlation_inflation(resid, X[:, i]) for i in range(X.shape[1])]
         return {**{p: float(v) for p, v in zip(self.parameters, a)},
-                **{f"{p}_se": float(math.sqrt(max(cov[i, i], 0.0))) for i, p in enumerate(self.parameters)}}
+                **{f"{p}_se": float(math.sqrt(max(cov[i, i] * infl[i], 0.0))) for i, p in enumerate(self.parameters)}}
 
     def apply(self, case, params):
         return case.predicted + self._design(case) @ np.array([params[p] for p in self.parameters])
