@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from roadtex.site.trials import trial_site
+from roadtex.site.trials import merged_config, trial_site
 
 REPO = Path(__file__).resolve().parents[1]
 KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibration", "ramp_friction",
@@ -50,11 +50,6 @@ DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, 
               "ramp_friction": False}
 
 
-def _merge(base, over):
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 def draw_case(k: int) -> dict:
@@ -131,10 +126,9 @@ def score(case: dict, report: dict) -> dict:
 
 
 def main(n_cases: int = 56, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
-    full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+    full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
-    camp["wft"]["start_x_m"] = -0.5
     t0 = time.perf_counter()
     site = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
     setup_s = time.perf_counter() - t0

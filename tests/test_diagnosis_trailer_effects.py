@@ -11,30 +11,23 @@ the held-out error. The larger sweep is bench/diagnosis_bench.py.
 """
 
 import copy
-import math
 
 import numpy as np
 import pytest
 import yaml
 
-from roadtex.site.trials import trial_site
+from roadtex.site.trials import merged_config, trial_site
 from tests.conftest import REPO
 
 
 
-def _merge(base, over):
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 @pytest.fixture(scope="module")
 def site():
-    full = _merge(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+    full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
-    camp["wft"]["start_x_m"] = -0.5
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
 
 

@@ -41,8 +41,8 @@ import numpy as np
 from roadtex.diagnosis import signatures
 from roadtex.tables.percentage_error import percentage_error
 
-__all__ = ["Candidate", "Case", "Crosstalk", "Fixed", "Gain", "LinearisedRefit", "Recalibration", "SegmentScale", "TimeLag", "Verdict",
-           "diagnose", "heldout_errors"]
+__all__ = ["Candidate", "Case", "Crosstalk", "Fixed", "Gain", "LinearisedRefit", "Recalibration", "SegmentScale",
+           "TimeLag", "Verdict", "diagnose", "heldout_errors"]
 
 #: Default significance of a held-out gain in standard errors of the mean gain
 #: (the one-sided 99 % point of a normal; a screening threshold with few held-out cases).
@@ -109,8 +109,6 @@ class Candidate:
     name = "candidate"
     signature = ""
     region: str | None = None
-    #: The baseline re-fit is scored like a candidate but is not a named cause.
-    is_baseline = False
     #: False: the candidate is scored (and, as the baseline, bars named causes) but cannot be accepted.
     acceptable = True
 
@@ -174,6 +172,12 @@ def _correlation_inflation(resid: np.ndarray, regressor: np.ndarray) -> float:
     return 1.0 + 2.0 * max(total, 0.0)
 
 
+def _within_factor(value: float, ref: float, ratio: float) -> bool:
+    """``value`` lies on the same side of 0 as ``ref`` and within a factor ``ratio`` of it."""
+    lo, hi = sorted((ref / ratio, ref * ratio))
+    return lo <= value <= hi
+
+
 def _scale(m: np.ndarray, p: np.ndarray) -> tuple[float, float]:
     """Least-squares ``m = g p`` (through the origin) and the standard error of ``g``
     (inflated for the residual's correlation, :func:`_correlation_inflation`)."""
@@ -196,7 +200,7 @@ class Fixed(Candidate):
 
     def __init__(self, candidate: Candidate, params: dict, note: str):
         self.candidate, self.params, self.note = candidate, dict(params), note
-        self.name, self.region, self.is_baseline = candidate.name, candidate.region, candidate.is_baseline
+        self.name, self.region = candidate.name, candidate.region
         self.signature = f"{candidate.signature} ({note})"
 
     def fit(self, cases):
@@ -214,7 +218,6 @@ class Recalibration(Candidate):
 
     name = "baseline_refit"
     signature = "residual proportional to the prediction everywhere, plus a constant"
-    is_baseline = True
 
     def fit(self, cases):
         m, p = _pooled(cases)
@@ -238,7 +241,6 @@ class LinearisedRefit(Candidate):
 
     name = "baseline_refit"
     signature = "residual in the span of the model's parameter sensitivities"
-    is_baseline = True
 
     def __init__(self, parameters: Sequence[str], bounds: dict | None = None):
         self.parameters = list(parameters)
@@ -327,11 +329,9 @@ class Gain(Candidate):
         return out
 
     def check(self, cases, params):
-        d = params["gain"] - 1.0
         g = params["gain"]
         off = {k: v for k, v in params.items()
-               if k.startswith("gain[") and not (d / self.ratio <= v - 1.0 <= d * self.ratio
-                                                  or d * self.ratio <= v - 1.0 <= d / self.ratio)}
+               if k.startswith("gain[") and not _within_factor(v - 1.0, g - 1.0, self.ratio)}
         if off:
             return (f"the gain differs between segments ({', '.join(f'{k} {v:.3g}' for k, v in off.items())} "
                     f"against {g:.3g}): not a sensor gain")
@@ -390,7 +390,7 @@ class Crosstalk(Candidate):
         if abs(k) > self.max_coefficient:
             return f"|coefficient| {abs(k):.3g} over {self.max_coefficient:g}: not a transducer leak"
         off = {n: params[n] for n in ("coefficient[static]", "coefficient[fluctuation]")
-               if not (k / self.ratio <= params[n] <= k * self.ratio or k * self.ratio <= params[n] <= k / self.ratio)}
+               if not _within_factor(params[n], k, self.ratio)}
         if off:
             return (f"the leak differs between the static and dynamic load "
                     f"({', '.join(f'{n} {v:.3g}' for n, v in off.items())} against {k:.3g})")
@@ -578,9 +578,7 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
             if v.passed and (best is None or v.mean_gain_pct > best.mean_gain_pct):
                 best, best_cand = v, cand
         rounds += round_record
-        if bar_only:
-            pass
-        elif base.passed and (best is None or base.mean_gain_pct >= best.mean_gain_pct):
+        if not bar_only and base.passed and (best is None or base.mean_gain_pct >= best.mean_gain_pct):
             # Re-tuning the model's own parameters explains the residual best: mis-calibration.
             best, best_cand = base, baseline
         if best is None:

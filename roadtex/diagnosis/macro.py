@@ -84,8 +84,6 @@ def _profile_segments(cfg, segments):
 class LinearisedCause(LinearisedRefit):
     """A named cause whose extension is linear in sensitivity runs (see :class:`LinearisedRefit`)."""
 
-    is_baseline = False
-
     def __init__(self, name: str, parameters: Sequence[str], signature: str, region: str | None = None,
                  bounds: Mapping[str, tuple[float, float]] | None = None):
         super().__init__(parameters, bounds)
@@ -101,15 +99,16 @@ def _bounds(value_range, probe: float, base: float = 1.0) -> tuple[float, float]
 
 def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
                      profile_segments: Sequence[Mapping] | None = None,
-                     channel: str | None = None) -> tuple[list, LinearisedRefit]:
+                     channel: str | None = None, runs: Mapping[str, dict] | None = None
+                     ) -> tuple[list, LinearisedRefit]:
     """The named candidates and the baseline re-fit of the macro diagnosis.
 
     ``profile_segments`` limits the profile candidates to those segments (the
     ones every run covers whole); default all. ``channel``: the channel
     diagnosed (it gets a cross-talk candidate from every other configured
-    source channel).
+    source channel). ``runs``: :func:`sensitivity_runs` of these, if already at hand.
     """
-    runs = sensitivity_runs(cfg, segments)
+    runs = sensitivity_runs(cfg, segments) if runs is None else runs
     prof = list(segments if profile_segments is None else profile_segments)
     tyre = [n for n in runs if n.startswith("tyre-")]
     baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
@@ -243,9 +242,10 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
     for channel in order:
         cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison,
                             cross_channels=cfg["crosstalk_sources"])
-        usable, uncovered = _covered(cases, segments, cfg)
-        out["uncovered_segments"] = uncovered
-        cands, base = macro_candidates(cfg, segments, profile_segments=usable, channel=channel)
+        if "uncovered_segments" not in out:
+            # Every channel's cases share one grid per repeat: coverage is the same for all.
+            usable, out["uncovered_segments"] = _covered(cases, segments, cfg)
+        cands, base = macro_candidates(cfg, segments, profile_segments=usable, channel=channel, runs=runs)
         if channel != pc:
             note = f"fitted on {pc}"
             cands = [Fixed(c, from_profile[c.name], note) if c.name in from_profile else c for c in cands
@@ -254,10 +254,12 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         if channel == pc:
             from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith("segment_profile[")}
-        for v in res["accepted"]:
-            v["physical"] = _physical(v, cfg, runs, usable)
         for v in res["rounds"]:
             v["physical"] = _physical(v, cfg, runs, usable) if v["params"] else {}
+        # An accepted verdict is its round's verdict: the same physical parameters.
+        by_round = {(v["round"], v["name"]): v["physical"] for v in res["rounds"]}
+        for v in res["accepted"]:
+            v["physical"] = by_round[(v["round"], v["name"])]
         res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
                          "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
         results[channel] = res

@@ -30,13 +30,23 @@ from roadtex.surface.grid import RoadGrid
 from roadtex.vehicle.extension import ModelExtension
 from roadtex.vehicle.study import run_from_config
 
-__all__ = ["TRIAL_OVERRIDES", "TrialSite", "trial_macro_config", "trial_site"]
+__all__ = ["TRIAL_OVERRIDES", "TrialSite", "merged_config", "trial_macro_config", "trial_site"]
 
 #: What a trial changes in the study's ``diagnosis.macro``: the two channels the effects act on, a
 #: ramp of the short block takes four half-sine terms (107 mm at 213 mm), the tyre re-fit on the
 #: stiffness (the effect the trials hide).
 TRIAL_OVERRIDES = {"channels": ["fz_N", "fy_N"], "profile_terms": 4,
                    "tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}}
+
+
+def merged_config(base: dict, *overrides: dict) -> dict:
+    """``base`` with each override merged in, mappings recursively (as snakemake merges --configfile)."""
+    out = copy.deepcopy(base)
+    for over in overrides:
+        for k, v in over.items():
+            nested = isinstance(v, dict) and isinstance(out.get(k), dict)
+            out[k] = merged_config(out[k], v) if nested else copy.deepcopy(v)
+    return out
 
 
 def trial_macro_config(macro: dict) -> dict:

@@ -34,6 +34,7 @@ from roadtex.campaign.wft import WFT_CHANNELS
 from roadtex.site.instruments.wft import WftSensorSpec, record, write_wft_csv
 from roadtex.site.sections import TrailerBlock, build_site
 from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.extension import ModelExtension, mu_sections
 from roadtex.vehicle.road_surface import DEFAULT_MU, RoadSurface
 from roadtex.vehicle.runs import SimulationSettings, simulate_trailer
 from roadtex.vehicle.trailer import WHEELS, TrailerParams
@@ -209,7 +210,7 @@ def _effect_tyre_calibration(world: MeasuredWorld, params: dict, rng: np.random.
                "ring_damping_N_s_per_m": float(params.get("damping_factor", 1.0))}
     if any(not (math.isfinite(f) and 0.2 < f < 5.0) for f in factors.values()):
         raise ValueError(f"effect tyre_calibration: factors must lie in (0.2, 5), got {factors}")
-    world.tyre = dataclasses.replace(world.tyre, **{k: getattr(world.tyre, k) * f for k, f in factors.items()})
+    world.tyre = ModelExtension(tyre_factors=factors).tyre(world.tyre)
     return {"factors": factors, **{k: getattr(world.tyre, k) for k in factors}}
 
 
@@ -236,9 +237,8 @@ def ramp_unevenness_profile(x_m: np.ndarray, ramps: list[tuple[float, float]], r
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7A4D]))
     lo, hi = wavelengths_m
     for x0, x1 in ramps:
-        n_modes = _RAMP_MODES
-        lam = np.exp(rng.uniform(np.log(lo), np.log(hi), n_modes))
-        phase = rng.uniform(0, 2 * np.pi, n_modes)
+        lam = np.exp(rng.uniform(np.log(lo), np.log(hi), _RAMP_MODES))
+        phase = rng.uniform(0, 2 * np.pi, _RAMP_MODES)
         xr = np.linspace(x0, x1, 2001)
         def shape(xx):
             u = np.clip((xx - x0) / (x1 - x0), 0.0, 1.0)
@@ -259,11 +259,11 @@ def _effect_ramp_unevenness(world: MeasuredWorld, params: dict, rng: np.random.G
                          f"max_wavelength_mm, got {params!r}")
     ramps = _ramp_ranges(world, "ramp_unevenness")
     g = world.left_road.grid
-    x = g.x0 + g.dx * np.arange(g.z.shape[0])
+    x = g.x
     # The ramps' shape: the campaign's (the same physical ramps in every repeat) unless drawn on purpose.
     shape_seed = int(params.get("shape_seed", world.seed))
     dz = ramp_unevenness_profile(x, ramps, rms, (lo, hi), shape_seed)
-    world.left_road = RoadSurface(dataclasses.replace(g, z=g.z + dz[:, None]), mu=world.left_road._mu_spec)
+    world.left_road = RoadSurface(g.with_z(g.z + dz[:, None]), mu=world.left_road._mu_spec)
     return {"rms_mm": rms * 1e3, "min_wavelength_mm": lo * 1e3, "max_wavelength_mm": hi * 1e3,
             "shape_seed": shape_seed, "ramps_m": [list(r) for r in ramps]}
 
@@ -274,11 +274,10 @@ def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Gen
     mu_rest = float(params.get("mu_elsewhere", DEFAULT_MU))
     if not all(math.isfinite(m) and 0 < m < 3 for m in (mu_ramp, mu_rest)):
         raise ValueError(f"effect ramp_friction: mu and mu_elsewhere must lie in (0, 3), got {params!r}")
-    # Points before the first start take its value: the floor's.
-    sections = [(world.left_road.x_range[0], mu_rest)]
-    for x0, x1 in sorted(_ramp_ranges(world, "ramp_friction")):
-        sections += [(x0, mu_ramp), (x1, mu_rest)]
-    world.left_road = RoadSurface(world.left_road.grid, mu=sections)
+    _ramp_ranges(world, "ramp_friction")
+    segments = [{"name": s.name, "surface": s.surface, "x_start_m": s.x_start_m, "x_end_m": s.x_end_m}
+                for s in world.segments]
+    world.left_road = RoadSurface(world.left_road.grid, mu=mu_sections(segments, {RAMP_SURFACE: mu_ramp}, mu_rest))
     return {"mu": mu_ramp, "mu_elsewhere": mu_rest}
 
 
