@@ -17,7 +17,8 @@ MACRO_NOTE = (
     "tyre (mis-calibration); the best passing one is accepted and the search repeats. Region errors are "
     "inside the candidate's surface. main_parameter is the cause's physical parameter: tyre factors, a "
     "friction coefficient, the rms height of the fitted ramp profile (mm) or a sensor gain; value_se is its "
-    "least-squares standard error inflated for the residual's correlation along the run. The after-errors are "
+    "least-squares standard error inflated for the correlation of residual and regressor along the run "
+    "(Bartlett). The after-errors are "
     "linearised (sensitivity runs); Table 4's extended columns re-simulate. The held-out repeats were not "
     "fitted on, but they also decided which causes to accept: a fresh repeat is the unbiased check."
 )
