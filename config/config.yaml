@@ -112,6 +112,10 @@ campaign:
     rubber_rig: {speeds_m_min: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12], compression_mm: 2, amplitude_mm: 3, motion: triangular, n_cycles: 5, sample_rate_Hz: 500}
     imprints: {displacements_mm: [1, 2, 3], scale_line_length_mm: 50}
     thermal: {calibration_interval_s: 120, calibration_duration_s: 7200, water_start_C: 70, reference_accuracy_C: 2.0}
+    # The thesis's named cause on the bench: cold rubber warming up over the first block. The
+    # tread starts every run 8 K below the room and warms over about 40 mm of sliding.
+    effects:
+      - {name: rubber_warmup, deficit_K: 8.0, length_mm: 40}
 
 stereo:
   calibration: {min_views: 8, max_rms_px: 0.5, rectify_alpha: 0.0}
@@ -234,3 +238,19 @@ diagnosis:
     profile_terms: 8
     profile_probe_mm: 1.0
     profile_max_amplitude_mm: 20.0
+  micro:
+    estimator: persson
+    rubber_model: prony
+    training_speeds_m_min: null
+    start_region_mm: 40
+    shift_range_decades: [-3.0, 3.0]
+    shift_step_decades: 0.25
+    loss_scale_range: [0.05, 20.0]
+    master_shift_range_decades: [0.0, 0.0]
+    loss_slope_range: [-1.0, 1.0]
+    loss_slope_step: 0.05
+    tg_range_C: [-70.0, -15.0]
+    tg_step_K: 2.5
+    warmup_length_range_mm: [2.0, 200.0]
+    adhesion: {peak_range_log10_m_s: [-5.0, -1.0], peak_step_decades: 0.25, width_decades: 1.5, max_mu: 2.0}
+    fine_texture: {from_steps: 4.0, fit_decades: 0.5, lambda_min_range_mm: [0.005, 0.24], n_grid: 10}

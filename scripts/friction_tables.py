@@ -8,9 +8,11 @@ from roadtex.friction.study import (
     CONDITIONS_NOTE,
     CONDITIONS_TITLE,
     load_estimates,
+    study_layout,
     study_tables,
 )
 from roadtex.logs import log_to
+from roadtex.tables.diagnosis_tables import micro_extended_columns
 from roadtex.tables.friction_tables import write_friction_table
 from roadtex.tables.markdown import write_table
 
@@ -20,7 +22,12 @@ with log_to(snakemake.log[0]) as log:
     experiments = {s: (pd.read_parquet(pos), pd.read_parquet(tr))
                    for s, pos, tr in zip(p.surfaces, snakemake.input.positions, snakemake.input.trends)}
     out = Path(snakemake.output.models_csv).parent
-    for name, (df, title, notes) in study_tables(estimates, experiments, p.tables, p.names).items():
+    tables = study_tables(estimates, experiments, p.tables, p.names)
+    if snakemake.input.extended:
+        tables = micro_extended_columns(tables, pd.read_parquet(snakemake.input.extended[0]), experiments,
+                                        study_layout(estimates, p.tables["resolution_displacement_mm"]),
+                                        p.micro_model)
+    for name, (df, title, notes) in tables.items():
         write = write_table if name == "friction_models" else write_friction_table
         write(df, out / f"{name}.csv", out / f"{name}.md", title, notes)
         log.info("%s: %d rows", name, len(df))

@@ -219,6 +219,47 @@ def test_flash_heating_lowers_mu_more_on_a_fast_run(concrete_d1, spec):
     assert rise[12] > rise[1] > 0
 
 
+def test_cold_rubber_warms_up_over_the_sliding_distance(concrete, concrete_d1, spec):
+    """Effect rubber_warmup: the tread starts deficit_K cold, the deficit decays as exp(-s / L)."""
+    quiet = dataclasses.replace(spec.noise_free(), flash_heating=False)
+    cold_spec = dataclasses.replace(quiet, warmup_deficit_K=10.0, warmup_length_m=0.02)
+    cold_load = dataclasses.replace(concrete, spec=cold_spec).loaded(1e-3)
+    warm, cold = _run(concrete_d1, 6, spec=quiet), _run(cold_load, 6)
+    assert cold.T_before_C == pytest.approx(spec.ambient_C - 10.0)
+    assert warm.T_before_C == pytest.approx(spec.ambient_C)
+    # Without flash heating the contact temperature is exactly ambient less the decaying deficit.
+    s = cold.truth["x_m"].to_numpy() - concrete.line.x_start_m
+    np.testing.assert_allclose(cold.truth["temperature_C"], spec.ambient_C - 10.0 * np.exp(-np.clip(s, 0, None) / 0.02),
+                               atol=1e-9)
+    assert cold.T_after_C == pytest.approx(spec.ambient_C - 10.0 * np.exp(-concrete.line.length_m / 0.02))
+    # mu is the warm rubber's at the same position and reduced speed: check it through the table.
+    lv = np.log10(6 / 60) + spec.log10_aT(cold.truth["temperature_C"].to_numpy())
+    tr = cold.truth
+    x_blk = np.maximum(concrete.line.x_start_m, tr["x_m"] - tr["mu_true"] * tr["fz_true_N"] / cold_load.stiffness_N_m)
+    np.testing.assert_allclose(tr["mu_true"], cold_load.mu(x_blk, lv), rtol=1e-4)
+    first = s < 0.01
+    assert not np.allclose(cold.truth["mu_true"][first], warm.truth["mu_true"][first], rtol=1e-3)
+    late = s > 10 * 0.02
+    np.testing.assert_allclose(cold.truth["mu_true"][late], warm.truth["mu_true"][late], rtol=1e-3)
+
+
+def test_adhesion_adds_a_grosch_term_over_the_reduced_speed(concrete_d1, spec):
+    quiet = dataclasses.replace(spec.noise_free(), flash_heating=False)
+    sticky = dataclasses.replace(quiet, adhesion_mu=0.4, adhesion_log10_peak_m_s=-3.0, adhesion_width_decades=1.5)
+    for speed in (1, 12):
+        plain, adh = _run(concrete_d1, speed, spec=quiet), _run(concrete_d1, speed, spec=sticky)
+        lv = np.log10(speed / 60) + spec.log10_aT(spec.ambient_C)
+        expected = 0.4 * np.exp(-0.5 * ((lv + 3.0) / 1.5) ** 2)
+        tr = adh.truth
+        # The block lags the CNC by mu fz / k: the hysteresis part is the table's at that position.
+        x_blk = np.maximum(concrete_d1.line.x_start_m,
+                           tr["x_m"] - tr["mu_true"] * tr["fz_true_N"] / concrete_d1.stiffness_N_m)
+        np.testing.assert_allclose(tr["mu_true"] - concrete_d1.mu(x_blk, lv), expected, rtol=1e-3)
+        assert np.mean(tr["mu_true"] - plain.truth["mu_true"]) == pytest.approx(expected, rel=0.05)
+    # Higher feeds leave the adhesion peak (1 mm/s) further behind.
+    assert sticky.adhesion(np.log10(12 / 60)) < sticky.adhesion(np.log10(1 / 60))
+
+
 def test_paving_joint_takes_contact_and_load(site, lines, paving_d2, spec):
     line = lines["paving"]
     x = line.x_station_m

@@ -24,6 +24,9 @@ from tests.conftest import REPO
 # roadtex.friction.thermal hold 0.3 K inside the calibrated range; the runs here sit slightly
 # below it and come out within 0.05 K).
 RISE_TOLERANCE_K = 0.2
+#: The default campaign's tread starts 8 K below the room (rubber_warmup), below the calibration's
+#: coldest point (the water glass cools to the room): the quadratic extrapolates there.
+EXTRAPOLATED_RISE_TOLERANCE_K = 0.6
 MICRO_PARTS = ["micro_scans", "micro_rubber", "micro_thermal_calibration", "micro_drag_concrete",
                "micro_drag_paving"]
 
@@ -173,7 +176,8 @@ def test_the_calibration_applies_to_the_run_frames(campaign):
                        .read_text())
     true_rise = truth["thermal"]["true_mean_after_C"] - truth["thermal"]["true_mean_before_C"]
     assert true_rise > 0.5
-    assert rise == pytest.approx(true_rise, abs=RISE_TOLERANCE_K)
+    cold = truth["thermal"]["true_mean_before_C"] < CFG["micro"]["ambient_C"] - 1.0
+    assert rise == pytest.approx(true_rise, abs=EXTRAPOLATED_RISE_TOLERANCE_K if cold else RISE_TOLERANCE_K)
 
 
 def _manifest(root):
@@ -292,9 +296,9 @@ def test_adding_a_speed_leaves_existing_runs_unchanged(generated, tmp_path):
 
 def test_truth_records_the_configured_effects(generated):
     root = generated[1]
-    # The default campaign's macro effects are the thesis's named causes of the trailer's errors.
+    # The default campaign's effects are the thesis's named causes of the trailer's and the bench's errors.
     recorded = yaml.safe_load((root / TRUTH_DIR / generate.EFFECTS_FILE).read_text())
-    assert recorded["micro"] == []
+    assert recorded["micro"] == [{"instrument": "force_table", **e} for e in CFG["micro"]["effects"]]
     assert [e["name"] for e in recorded["macro"]] == [e["name"] for e in CFG["wft"]["effects"]]
     assert all(e["instrument"] == "wheel_force_transducer" for e in recorded["macro"])
     cfg = copy.deepcopy(CFG)

@@ -124,6 +124,27 @@ def test_diagnosis_artefacts(generated):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
 
 
+def test_micro_diagnosis_artefacts(generated):
+    r = generated / "results"
+    report = json.loads((r / "diagnosis" / "micro.json").read_text())
+    # the test config: two speeds, 6 fits and 12 judges, on each surface's one displacement
+    assert report["training_speeds_m_min"] == [6.0] and report["heldout_speeds_m_min"] == [12.0]
+    assert [c["training"] for c in report["cases"]] == [True, False, True, False]
+    assert {v["name"] for v in report["rounds"]} == {"baseline_refit", "flash_temperature", "rubber_warmup",
+                                                     "adhesion", "fine_texture"}
+    assert math.isfinite(report["error_before_pct"]) and all(v["passed"] for v in report["accepted"])
+    assert report["model"]["estimator"] == "persson" and report["model"]["rubber_model"] == "prony"
+    ext = pd.read_parquet(r / "diagnosis" / "micro_extended.parquet")
+    assert {"surface", "displacement_mm", "speed_m_min", "training", "x_m", "mu_measured", "mu_baseline",
+            "mu_extended"} <= set(ext.columns) and len(ext) > 0
+    table = pd.read_csv(r / "tables" / "diagnosis_micro.csv")
+    assert table["accepted"].sum() == len(report["accepted"])
+    for name, d in (("table6_concrete_displacement", 2), ("table8_paving_displacement", 3)):
+        t = pd.read_csv(r / "tables" / f"{name}.csv")
+        assert t[[f"disp{d}_diagnosed_pct", f"disp{d}_extended_pct"]].notna().all().all()
+        assert t["diagnosis_heldout"].tolist() == [False, True]
+
+
 FRICTION_TABLES = ("table6_concrete_displacement", "table7_concrete_resolution", "table8_paving_displacement",
                    "table9_paving_resolution")
 
@@ -134,7 +155,7 @@ def test_friction_artefacts(generated):
     for name in FRICTION_TABLES:
         t = pd.read_csv(r / "tables" / f"{name}.csv")
         assert t["velocity_m_per_min"].tolist() == [6, 12]
-        values = t.drop(columns="velocity_m_per_min")
+        values = t.drop(columns=["velocity_m_per_min", "diagnosis_heldout"], errors="ignore").astype(float)
         assert np.isfinite(values.to_numpy()).all() and (values > 0).all().all()
         assert (r / "tables" / f"{name}.md").read_text().startswith("# Table ")
     assert list(pd.read_csv(r / "tables" / "table7_concrete_resolution.csv").columns)[1:] == [
@@ -146,8 +167,9 @@ def test_friction_artefacts(generated):
     cond = pd.read_csv(r / "tables" / "friction_conditions.csv")
     assert len(cond) == 8
     np.testing.assert_allclose(cond["sigma0_Pa"], cond["fz_N"] / cond["contact_area_m2"], rtol=1e-5)
-    # the block warms while sliding, so the after frame is above the room's 20 C
-    assert (cond["temperature_C"] > 20).all()
+    # the default campaign's tread starts 8 K below the room's 20 C (rubber_warmup) and warms while
+    # sliding: the after frames lie between the cold start and a few kelvin above the room
+    assert ((cond["temperature_C"] > 12) & (cond["temperature_C"] < 30)).all()
     mu_cols = [c for c in cond.columns if c.startswith("mu_")]
     assert len(mu_cols) == 4 and np.isfinite(cond[mu_cols].to_numpy()).all() and (cond[mu_cols] > 0).all().all()
     # a hysteresis-only model on the flat block stays near the bench's 0.2-0.3; on the 80 mm

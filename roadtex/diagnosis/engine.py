@@ -118,6 +118,10 @@ class Candidate:
     def apply(self, case: Case, params: dict) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def update(self, case: Case, params: dict) -> Case:
+        """The case with this cause applied, for the next round (extensions with a state override it)."""
+        return case.with_prediction(self.apply(case, params))
+
     def check(self, cases: Sequence[Case], params: dict) -> str | None:
         """Why the fitted cause is not credible (its signature fails, its parameters are unphysical), or None.
 
@@ -520,7 +524,8 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
 
 
 def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: Candidate, *,
-             z: float = DEFAULT_Z, min_gain_pct: float = DEFAULT_MIN_GAIN_PCT, max_causes: int = 5) -> dict:
+             z: float = DEFAULT_Z, min_gain_pct: float = DEFAULT_MIN_GAIN_PCT, max_causes: int = 5,
+             return_cases: bool = False):
     """Greedy search for named causes that gain on held-out cases (see the module notes).
 
     Parameters
@@ -536,10 +541,12 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
         (:class:`LinearisedRefit` of the model's parameters, or
         :class:`Recalibration`, which also absorbs a pure sensor gain).
     max_causes : int
+    return_cases : bool
+        Also return the cases with every accepted cause applied.
 
     Returns
     -------
-    dict
+    dict (and, with ``return_cases``, the list of final cases)
         ``accepted`` (list of verdict dicts in acceptance order, each with its
         round), ``rounds`` (every verdict of every round, baseline included),
         ``error_before_pct`` and ``error_after_pct`` (held-out means),
@@ -584,7 +591,7 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
         if best is None:
             break
         accepted.append(dict(best.as_dict(), round=k, signature=best_cand.signature))
-        current = [c.with_prediction(best_cand.apply(c, best.params)) for c in current]
+        current = [best_cand.update(c, best.params) for c in current]
         if best_cand is baseline:
             baseline_used = True
         else:
@@ -599,10 +606,11 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
         except ValueError:
             continue
     worst = max((w["fraction_outside"] for w in white), default=float("nan"))
-    return {"accepted": accepted, "rounds": rounds, "error_before_pct": start, "error_after_pct": end,
-            "whiteness": {"white": bool(white) and all(w["white"] for w in white), "fraction_outside": worst},
-            "residual_by_segment": {"before": _segment_rms([c for c in cases if not c.training]),
-                                    "after": _segment_rms(held)}}
+    result = {"accepted": accepted, "rounds": rounds, "error_before_pct": start, "error_after_pct": end,
+              "whiteness": {"white": bool(white) and all(w["white"] for w in white), "fraction_outside": worst},
+              "residual_by_segment": {"before": _segment_rms([c for c in cases if not c.training]),
+                                      "after": _segment_rms(held)}}
+    return (result, current) if return_cases else result
 
 
 def _segment_rms(cases: Sequence[Case]) -> dict:

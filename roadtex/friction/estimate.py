@@ -661,12 +661,19 @@ def _check_spectra_params(spectra: WindowSpectra, params: EstimateParams) -> Non
 
 
 def estimate_from_spectra(spectra: WindowSpectra, speed_m_s: float, sigma0_Pa: float, temperature_C: float | None,
-                          rubber=None, params: EstimateParams = EstimateParams()) -> pd.DataFrame:
+                          rubber=None, params: EstimateParams = EstimateParams(), extension=None) -> pd.DataFrame:
     """Friction estimates at every window of :func:`window_spectra`.
 
     Parameters are those of :func:`estimate_along_scan`, with the scan
     replaced by its window spectra (made with the same
-    :data:`SPECTRA_FIELDS` of ``params``, else ValueError).
+    :data:`SPECTRA_FIELDS` of ``params``, else ValueError), and
+    ``extension``, an optional
+    :class:`~roadtex.friction.psd_extension.PsdExtension`: each window's PSD
+    is continued self-affinely below the scan's resolution and both
+    estimators integrate up to its ``lambda_min_m`` (the Klueppel profile
+    spectrum is then projected from the continued PSD; the Greenwood-Williamson
+    summits stay the measured ones: the load-bearing asperities are the
+    scanned ones). The diagnosis's sub-resolution candidate uses it.
     """
     if not isinstance(spectra, WindowSpectra):
         raise TypeError(f"spectra must be WindowSpectra, got {type(spectra).__name__}")
@@ -701,13 +708,21 @@ def estimate_from_spectra(spectra: WindowSpectra, speed_m_s: float, sigma0_Pa: f
             continue
         keep = spectra.C_m4[i] > 0
         q, C = spectra.q_radpm[keep], spectra.C_m4[i][keep]
+        profile, band = spectra.C1_m3[i], h_params
+        if extension is not None:
+            try:
+                q, C, _ = extension.extend(q, C)
+            except ValueError:
+                reasons["psd_failed"] += 1
+                continue
+            profile, band = None, dataclasses.replace(h_params, lambda_min_m=extension.lambda_min_m)
         if "klueppel" in params.estimators:
             try:
                 if not np.all(np.isfinite(spectra.summits[i])):
                     raise ValueError("spectrum too narrow for Greenwood-Williamson summits")
                 summits = SummitStatistics(*(float(s) for s in spectra.summits[i]))
-                res = hysteresis_friction(q, C, memo, v, sigma0, summits=summits, params=h_params,
-                                          profile_psd_m3=spectra.C1_m3[i])
+                res = hysteresis_friction(q, C, memo, v, sigma0, summits=summits, params=band,
+                                          profile_psd_m3=profile)
                 if not math.isfinite(res.mu):
                     raise ValueError("non-finite mu")
                 out["mu_klueppel"][i], out["z_p_m"][i] = res.mu, res.z_p_m

@@ -185,7 +185,8 @@ def configured_effects(cfg: dict) -> dict:
     """
     return {"macro": [{"instrument": "wheel_force_transducer", **dict(e)}
                       for e in (cfg.get("wft") or {}).get("effects", [])],
-            "micro": []}
+            "micro": [{"instrument": "force_table", **dict(e)}
+                      for e in ((cfg.get("micro") or {}).get("effects") or [])]}
 
 
 def _write_part(cfg: dict, out: Path, part: str) -> None:

@@ -6,7 +6,8 @@ from collections.abc import Mapping
 
 import pandas as pd
 
-__all__ = ["MACRO_NOTE", "MACRO_TITLE", "macro_table"]
+__all__ = ["MACRO_NOTE", "MACRO_TITLE", "MICRO_NOTE", "MICRO_TITLE", "macro_table", "micro_extended_columns",
+           "micro_table"]
 
 MACRO_TITLE = "Diagnosis of the measured trailer wheel forces: every candidate of every round"
 MACRO_NOTE = (
@@ -57,3 +58,83 @@ def macro_table(report: Mapping) -> pd.DataFrame:
                 "main_parameter": label, "value": value, "value_se": se, "reason": v["reason"],
             })
     return pd.DataFrame(rows)
+
+
+MICRO_TITLE = "Diagnosis of the drag tests' friction against the estimate: every candidate of every round"
+MICRO_NOTE = (
+    "Cases are the drag runs (surface, displacement, speed), the run's mu in 1 mm bins against the "
+    "estimate on the same positions; candidates are fitted on the training speeds and scored on the "
+    "held-out ones (mean_gain_pct: mean over held-out runs of the Eq. 22 error before minus after, "
+    "gain_se_pct its standard error across them). The baseline re-fit scales the rubber's loss "
+    "(mis-calibration of the loop's damping); flash_temperature fits the WLF glass transition, "
+    "rubber_warmup the sliding distance over which the tread warms from the before frame's temperature to "
+    "the after frame's, adhesion a Grosch-like term over the reduced speed. Candidates are evaluated "
+    "exactly from each run's table of estimates at shifted master curves, not linearised. value_se is the "
+    "least-squares standard error (from the curvature of the training sum of squares for grid fits), "
+    "inflated for the residual's correlation along the run. Region errors are inside the first "
+    "start_region_mm of each run."
+)
+
+_MICRO_MAIN = {"baseline_refit": "loss_scale", "flash_temperature": "tg_C", "rubber_warmup": "warmup_length_mm",
+               "adhesion": "adhesion_mu"}
+
+
+def micro_table(report: Mapping) -> pd.DataFrame:
+    """One row per round and candidate of a micro diagnosis report."""
+    accepted = {(v["round"], v["name"]) for v in report["accepted"]}
+    rows = []
+    for v in report["rounds"]:
+        key = _MICRO_MAIN.get(v["name"], "")
+        params = v.get("params") or {}
+        rows.append({
+            "round": v["round"], "candidate": v["name"], "accepted": (v["round"], v["name"]) in accepted,
+            "passed": v["passed"], "mean_gain_pct": v["mean_gain_pct"], "gain_se_pct": v["gain_se_pct"],
+            "heldout_before_pct": v["error_before_pct"], "heldout_after_pct": v["error_after_pct"],
+            "region_before_pct": v["region_error_before_pct"], "region_after_pct": v["region_error_after_pct"],
+            "main_parameter": key, "value": params.get(key), "value_se": params.get(f"{key}_se"),
+            "reason": v["reason"],
+        })
+    return pd.DataFrame(rows)
+
+
+def micro_extended_columns(tables: Mapping, extended: pd.DataFrame, experiments: Mapping, layout: Mapping,
+                           model: str) -> dict:
+    """Tables 6 and 8 with the micro diagnosis's model beside the study's, before and after its extension.
+
+    Each displacement gains ``disp{d}_diagnosed_pct`` (the diagnosed
+    estimate, ``model``, as estimated) and ``disp{d}_extended_pct`` (with the
+    diagnosis's accepted causes), both Eq. 22 against the table's own
+    reference on the same positions, and the table a ``diagnosis_heldout``
+    column (True where the speed was held out of the diagnosis's fits; the
+    other rows' extended errors were fitted on). ``tables``:
+    ``name -> (DataFrame, title, notes)`` of
+    :func:`roadtex.friction.study.study_tables`.
+    """
+    from roadtex.friction.study import friction_tables
+
+    est = {}
+    for (s, d, v), g in extended.groupby(["surface", "displacement_mm", "speed_m_min"]):
+        est[(s, float(d), float(v), float(layout["native_mm"][s]))] = g[["x_m", "mu_baseline", "mu_extended"]] \
+            .reset_index(drop=True)
+    heldout = {(s, float(v)): not bool(t) for (s, v), t in
+               extended.groupby(["surface", "speed_m_min"])["training"].first().items()}
+    plain = {**layout, "resolution_displacement_mm": float("nan")}
+    built = {kind: friction_tables(est, experiments, plain, f"mu_{kind}") for kind in ("baseline", "extended")}
+    out = dict(tables)
+    for name in built["extended"]:
+        if not name.endswith("_displacement") or name not in tables:
+            continue
+        surface = name.split("_")[1]
+        df, title, notes = tables[name]
+        df = df.copy()
+        for kind, label in (("baseline", "diagnosed"), ("extended", "extended")):
+            df_k = built[kind][name][0]
+            for col in [c for c in df_k.columns if c.endswith("_estimation_pct")]:
+                df[col.replace("_estimation_pct", f"_{label}_pct")] = df_k[col].to_numpy()
+        df["diagnosis_heldout"] = [heldout.get((surface, float(v)), False) for v in df["velocity_m_per_min"]]
+        notes += (f" disp<d>_diagnosed_pct: the micro diagnosis's model ({model}) as estimated; "
+                  "disp<d>_extended_pct: the same extended by the diagnosis's accepted causes "
+                  "(results/diagnosis/micro.json), both against the same reference; rows with "
+                  "diagnosis_heldout False were the diagnosis's training speeds.")
+        out[name] = (df, title, notes)
+    return out

@@ -634,16 +634,78 @@ def macro_sensitivity_files():
     ]
 
 
-def diagnosis_targets():
-    if MACRO_PLAN is None:
-        return []
+DIAG_MICRO = DIAGNOSIS["micro"]
+
+
+def _micro_plan():
+    """Whether the micro diagnosis runs and why not: it needs drag tests with at least two
+    held-out cases (speeds not among the training speeds)."""
+    from roadtex.diagnosis.micro import training_speeds
+
+    if not FRICTION_SURFACES:
+        return None, "no drag tests"
+    held = 0
+    for s, p in FRICTION_PLAN["surfaces"].items():
+        try:
+            train = training_speeds(p["speeds"], DIAG_MICRO["training_speeds_m_min"])
+        except ValueError as err:
+            raise WorkflowError(f"config {err}")
+        n_held = sum(
+            1
+            for v in p["speeds"]
+            if not any(abs(float(v) - t) <= 1e-9 * t for t in train)
+        )
+        held += n_held * len(p["displacements"])
+    if held < 2:
+        return None, f"{held} held-out drag runs; diagnosis.micro needs at least 2"
+    estimator = DIAG_MICRO["estimator"] or FRICTION["tables"]["estimator"]
+    rubber = DIAG_MICRO["rubber_model"] or FRICTION["tables"]["rubber_model"]
+    return {
+        "estimator": estimator,
+        "rubber_model": rubber,
+        "tg_C": FRICTION["estimate"]["tg_C"],
+        "reference_temperature_C": FRICTION["rubber"]["reference_temperature_C"],
+    }, ""
+
+
+MICRO_PLAN, MICRO_SKIPPED = _micro_plan()
+if MICRO_PLAN is None:
+    print(f"roadtex: the micro diagnosis is skipped ({MICRO_SKIPPED})", file=sys.stderr)
+
+
+def native_estimate_files():
+    """Every estimate at its scan's own resolution (parquet and JSON)."""
     return [
-        "results/diagnosis/macro.json",
-        "results/tables/diagnosis_macro.csv",
-        "results/tables/diagnosis_macro.md",
-        "results/diagnosis/macro/extended/series.parquet",
-        "results/figures/diagnosis/macro.png",
+        estimate_file(k, e)
+        for k in friction_estimates()
+        if k[3] == FRICTION_PLAN["surfaces"][k[0]]["native"]
+        for e in ("parquet", "json")
     ]
+
+
+def micro_extended_files():
+    """The micro diagnosis's extended estimates (Tables 6 and 8's extended columns), if it runs."""
+    return [] if MICRO_PLAN is None else ["results/diagnosis/micro_extended.parquet"]
+
+
+def diagnosis_targets():
+    out = []
+    if MACRO_PLAN is not None:
+        out += [
+            "results/diagnosis/macro.json",
+            "results/tables/diagnosis_macro.csv",
+            "results/tables/diagnosis_macro.md",
+            "results/diagnosis/macro/extended/series.parquet",
+            "results/figures/diagnosis/macro.png",
+        ]
+    if MICRO_PLAN is not None:
+        out += [
+            "results/diagnosis/micro.json",
+            "results/diagnosis/micro_extended.parquet",
+            "results/tables/diagnosis_micro.csv",
+            "results/tables/diagnosis_micro.md",
+        ]
+    return out
 
 
 def extended_run_files():

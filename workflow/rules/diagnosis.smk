@@ -86,3 +86,41 @@ if MACRO_PLAN is not None:
             comparison=VEHICLE["comparison"],
         script:
             "../../scripts/plot_diagnosis.py"
+
+
+# The micro diagnosis: the drag tests against the friction estimate (one job: the shift
+# tables re-run the estimator from the window spectra, 0.1 s per estimate).
+if MICRO_PLAN is not None:
+
+    rule diagnose_micro:
+        input:
+            estimates=native_estimate_files(),
+            spectra=[
+                f"results/friction/spectra/{s}/{FRICTION_PLAN['surfaces'][s]['native']}mm.npz"
+                for s in FRICTION_SURFACES
+            ],
+            positions=expand(
+                "results/friction/experiment/{surface}/positions.parquet",
+                surface=FRICTION_SURFACES,
+            ),
+            temperatures="results/friction/thermal/temperatures.csv",
+            rubber="results/friction/rubber/rubber.json",
+        output:
+            report="results/diagnosis/micro.json",
+            extended="results/diagnosis/micro_extended.parquet",
+            csv="results/tables/diagnosis_micro.csv",
+            md="results/tables/diagnosis_micro.md",
+        log:
+            "results/logs/diagnose_micro.log",
+        benchmark:
+            "results/benchmarks/diagnose_micro.tsv"
+        params:
+            micro=DIAG_MICRO,
+            friction=FRICTION,
+            model=MICRO_PLAN,
+            surfaces=FRICTION_SURFACES,
+            z=DIAGNOSIS["significance_z"],
+            min_gain_pct=DIAGNOSIS["min_gain_pct"],
+            max_causes=DIAGNOSIS["max_causes"],
+        script:
+            "../../scripts/diagnose_micro.py"

@@ -167,6 +167,7 @@ rule friction_tables:
             "results/friction/experiment/{surface}/trend.parquet",
             surface=FRICTION_SURFACES,
         ),
+        extended=micro_extended_files(),
     output:
         [f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")],
         models_csv="results/tables/friction_models.csv",
@@ -179,6 +180,11 @@ rule friction_tables:
         tables=FRICTION["tables"],
         surfaces=FRICTION_SURFACES,
         names=FRICTION_TABLES,
+        micro_model=(
+            ""
+            if MICRO_PLAN is None
+            else f"mu_{MICRO_PLAN['estimator']}_{MICRO_PLAN['rubber_model']}"
+        ),
     script:
         "../../scripts/friction_tables.py"
 

@@ -282,6 +282,14 @@ properties:
                   Other parameters of the measured world's drag tests, by their DragTestSpec
                   names in roadtex/site/instruments/force_table.py (SI units, e.g.
                   persson: {n_q: 201, n_phi: 32}); a parameter that has its own key above is refused here.
+          effects:
+            type: array
+            default: []
+            description: >
+              Physical effects of the bench's measured world only (docs/campaign.md lists them:
+              rubber_warmup, rubber_tg, adhesion); written to truth/effects.yaml, never read by
+              processing.
+            items: {type: object, required: [name], properties: {name: {enum: [rubber_warmup, rubber_tg, adhesion]}}}
           rubber_rig:
             type: object
             description: The hysteresis test of the tread block (roadtex/site/instruments/rubber_rig.py).
@@ -647,6 +655,101 @@ properties:
           profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
           profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
           profile_max_amplitude_mm: {type: number, exclusiveMinimum: 0, maximum: 50, default: 20.0, description: "A fitted term taller than this is not a hand-made ramp's waviness: the profile candidate is then rejected."}
+      micro:
+        type: object
+        additionalProperties: false
+        description: >
+          The micro diagnosis (roadtex/diagnosis/micro.py): each drag run's mu against the
+          estimate on the block's position, candidates fitted on the training speeds and judged
+          on the others, each evaluated exactly from a table of estimates at shifted master
+          curves. Skipped (with a message) when fewer than two drag runs are held out.
+        default: {}
+        properties:
+          estimator: {enum: [klueppel, persson, null], default: persson, description: "Estimator diagnosed; null: friction.tables.estimator. Persson by default: with the thesis's Klueppel estimate and its Zener the estimate is 10-30 times the bench's and no cause can be told from the rubber's mis-calibration (docs/diagnosis.md)."}
+          rubber_model: {enum: [zener, prony, null], default: prony, description: "Rubber model diagnosed; null: friction.tables.rubber_model."}
+          training_speeds_m_min:
+            type: [array, "null"]
+            items: {type: number, exclusiveMinimum: 0}
+            default: null
+            description: "Speeds the candidates are fitted on (each a speed of the drag tests); null: every other speed from the slowest. The other speeds judge."
+          start_region_mm: {type: number, exclusiveMinimum: 0, default: 40, description: "The start of each run (sliding distance) where the warm-up candidate's region errors are reported (about the thesis's first block)."}
+          shift_range_decades:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [-3.0, 3.0]
+            description: "Shifts of the master curve the estimate is tabulated at (decades of frequency; must bracket 0). Candidates that ask for more are clamped to it."
+          shift_step_decades: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Step of the shift table (log-linear interpolation between steps)."}
+          loss_scale_range:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.05, 20.0]
+            description: "A baseline re-fit scaling the rubber's loss beyond this range is rejected as unphysical (the loop fixes the loss only at its own frequencies; a factor 20 is already a different compound)."
+          master_shift_range_decades:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [0.0, 0.0]
+            description: "Shifts of the rubber's master curve in frequency the baseline re-fit searches (with the loss scale and slope), in steps of shift_step_decades; must include 0 and lie inside shift_range_decades. Off by default: near the bench's temperatures a shift of the whole curve is a uniform temperature offset, which would absorb any Tg error, and the level and slope already describe the curve locally."
+          loss_slope_range:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [-1.0, 1.0]
+            description: "Changes of the loss modulus's log-log slope the baseline re-fit searches: the estimate times (v aT / v_ref)^n, v_ref the training runs' middle feed (the loop's 5-70 rad/s leave the slope at the texture's 10^3-10^5 rad/s uncertain: the Prony fit's breadth). Must include 0."
+          loss_slope_step: {type: number, exclusiveMinimum: 0, default: 0.05, description: Grid step of the loss slope.}
+          tg_range_C:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [-70.0, -15.0]
+            description: "Glass transitions searched by the flash-temperature candidate (tread compounds lie between about -70 and -20 C, notes/friction.md); a fit at an edge is not identified or not a tread compound and is rejected."
+          tg_step_K: {type: number, exclusiveMinimum: 0, default: 2.5, description: "Grid step of the Tg search (refined by a parabola)."}
+          warmup_length_range_mm:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [2.0, 200.0]
+            description: "Warm-up lengths searched (25 log-spaced values, refined by a parabola); a fit at an edge is rejected."
+          adhesion:
+            type: object
+            additionalProperties: false
+            default: {}
+            description: "The adhesion candidate: a Gaussian over log10 of the reduced speed (Grosch 1963), amplitude in closed form at each peak of a grid."
+            properties:
+              peak_range_log10_m_s:
+                type: array
+                items: {type: number}
+                minItems: 2
+                maxItems: 2
+                default: [-5.0, -1.0]
+                description: "Peaks searched, log10 of the reduced speed in m/s."
+              peak_step_decades: {type: number, exclusiveMinimum: 0, default: 0.25, description: Grid step of the peak.}
+              width_decades: {type: number, exclusiveMinimum: 0, default: 1.5, description: "Width (standard deviation) of the Gaussian, decades (an estimate from Grosch's adhesion curves, which span about 3-4 decades)."}
+              max_mu: {type: number, exclusiveMinimum: 0, default: 2.0, description: "A fitted amplitude above this (or below 0) is rejected as unphysical."}
+          fine_texture:
+            type: object
+            additionalProperties: false
+            default: {}
+            description: "The sub-resolution candidate: each window's PSD continued as C ~ q^(-2(1+H)) (H fitted on the measured tail) from from_steps scan steps down to a fitted shortest wavelength (roadtex/friction/psd_extension.py)."
+            properties:
+              from_steps: {type: number, exclusiveMinimum: 0, default: 4.0, description: "Shortest wavelength the scan is trusted at, in scan steps (the 0.12 mm spot blurs the last octave)."}
+              fit_decades: {type: number, exclusiveMinimum: 0, default: 0.5, description: Band below the trusted end the Hurst exponent is fitted on, decades of q.}
+              lambda_min_range_mm:
+                type: array
+                items: {type: number, exclusiveMinimum: 0}
+                minItems: 2
+                maxItems: 2
+                default: [0.005, 0.24]
+                description: "Shortest wavelengths searched (log grid); a fit at an edge is rejected."
+              n_grid: {type: integer, minimum: 3, default: 10, description: "Grid points (each one estimate per run)."}
 
 $defs:
   trailer:

@@ -63,15 +63,24 @@ stations).
 
 Flash heating
 -------------
-The contact temperature is ``T = T_ambient + dT`` with ``dT`` from
+The contact temperature is ``T = T_ambient - cold(s) + dT`` with ``dT`` from
 :func:`roadtex.friction.persson.flash_temperature_rise_K` at the running mean
-heat flux ``mu sigma0 v`` since the CNC started (exact for a constant flux);
+heat flux ``mu sigma0 v`` since the CNC started (exact for a constant flux)
+and ``cold(s)`` the warm-up deficit after a sliding distance ``s``
+(``warmup_deficit_K``, 0 unless the effect ``rubber_warmup`` is on);
 ``mu`` and ``T`` are solved together by fixed-point iteration. The longer and
 faster the run, the hotter, so ``mu`` falls along a 12 m/min run. The tread's
-temperatures for the thermal camera: ``T_before_C`` is ambient (the block
-cools between runs); ``T_after_C`` is the face average (contact fraction
-times the contact's rise) ``camera_delay_s`` after the CNC stops, by
-switching the flux off (superposition).
+temperatures for the thermal camera: ``T_before_C`` is ambient less the
+deficit (the block otherwise cools to ambient between runs); ``T_after_C``
+is ambient less the deficit left at the end plus the face average (contact
+fraction times the contact's rise) ``camera_delay_s`` after the CNC stops,
+by switching the flux off (superposition).
+
+Adhesion
+--------
+Off by default (the truth is hysteresis only); with ``adhesion_mu > 0`` a
+Grosch-like term over the reduced speed is added to the kinetic ``mu``
+(:meth:`DragTestSpec.adhesion`).
 
 Static friction, break-away and stick-slip
 ------------------------------------------
@@ -225,7 +234,7 @@ RUN_TIME_FIELDS = frozenset({
     "static_excess", "restick_excess", "restick_scatter", "fluctuation_rms", "fluctuation_reference_load_N",
     "fluctuation_length_m", "fluctuation_reference_speed_m_s", "ageing_time_s", "effusivity_rubber_W_s05_per_m2_K",
     "effusivity_concrete_W_s05_per_m2_K", "effusivity_granite_W_s05_per_m2_K", "camera_delay_s", "flash_heating",
-    "steps_per_period",
+    "steps_per_period", "warmup_length_m", "adhesion_mu", "adhesion_log10_peak_m_s", "adhesion_width_decades",
 })
 #: Nodes of the friction fluctuation per correlation length (an AR(1) discretisation
 #: of the OU process, linearly interpolated between nodes).
@@ -354,6 +363,22 @@ class DragTestSpec:
         ramp this wide, 2 mm: a sharp mask edge under the Hann window would
         leak a ``q^-2`` tail over the steeper texture spectrum and inflate
         ``mu`` (0 gives the binary mask of ``area_psd_radial``).
+    warmup_deficit_K, warmup_length_m : float
+        Cold rubber (the thesis's "rubber being cold and taking the first
+        paving block to warm up"; effect ``rubber_warmup``): the tread starts
+        every run ``warmup_deficit_K`` below ambient (the before frame shows
+        it) and the deficit decays as ``exp(-s / warmup_length_m)`` with the
+        sliding distance ``s`` (the contact layer heated by the friction
+        work, which per unit distance does not depend on the feed). 0 K: no
+        deficit.
+    adhesion_mu, adhesion_log10_peak_m_s, adhesion_width_decades : float
+        An adhesion contribution added to the hysteresis ``mu`` (effect
+        ``adhesion``): ``adhesion_mu exp(-((log10(v aT) - peak) / width)^2 / 2)``,
+        a Gaussian over the reduced speed in the manner of Grosch's (1963)
+        adhesion master curves, its peak 1 mm/s and its width 1.5 decades
+        (estimates). The real contact area, and with it the adhesive force,
+        is proportional to the load (Persson), so the term does not depend
+        on the pressure. 0: none (the default: hysteresis only).
     """
 
     rubber: Prony = dataclasses.field(default_factory=default_true_rubber)
@@ -410,6 +435,11 @@ class DragTestSpec:
     steps_per_period: int = 30
     min_psd_valid_fraction: float = 0.1
     psd_mask_ramp_m: float = 2.0e-3
+    warmup_deficit_K: float = 0.0
+    warmup_length_m: float = 0.04
+    adhesion_mu: float = 0.0
+    adhesion_log10_peak_m_s: float = -3.0
+    adhesion_width_decades: float = 1.5
 
     def __post_init__(self):
         if not isinstance(self.rubber, Prony):
@@ -424,7 +454,8 @@ class DragTestSpec:
                     "fluctuation_reference_speed_m_s", "ageing_time_s",
                     "effusivity_rubber_W_s05_per_m2_K",
                     "effusivity_concrete_W_s05_per_m2_K", "effusivity_granite_W_s05_per_m2_K", "true_step_m",
-                    "contact_step_m", "table_step_decades", "max_rise_K")
+                    "contact_step_m", "table_step_decades", "max_rise_K", "warmup_length_m",
+                    "adhesion_width_decades")
         for name in positive:
             v = getattr(self, name)
             if not (_is_number(v) and v > 0):
@@ -433,12 +464,12 @@ class DragTestSpec:
                         "position_resolution_m", "table_depth_m", "load_cell_noise_N", "moment_noise_N_m",
                         "load_cell_offset_sd_N", "moment_offset_sd_N_m", "static_excess", "restick_excess",
                         "restick_scatter", "fluctuation_rms", "camera_delay_s", "min_psd_valid_fraction",
-                        "psd_mask_ramp_m")
+                        "psd_mask_ramp_m", "warmup_deficit_K", "adhesion_mu")
         for name in non_negative:
             v = getattr(self, name)
             if not (_is_number(v) and v >= 0):
                 raise ValueError(f"drag test parameter {name} must be a number >= 0, got {v!r}")
-        for name in ("rubber_reference_C", "rubber_Tg_C", "ambient_C", "table_yaw_deg"):
+        for name in ("rubber_reference_C", "rubber_Tg_C", "ambient_C", "table_yaw_deg", "adhesion_log10_peak_m_s"):
             if not _is_number(getattr(self, name)):
                 raise ValueError(f"drag test parameter {name} must be a finite number, got {getattr(self, name)!r}")
         if not 0 <= self.poisson_ratio <= 0.5:
@@ -472,6 +503,9 @@ class DragTestSpec:
             raise ValueError("drag test parameter rubber_Tg_C must lie below rubber_reference_C (WLF)")
         if self.ambient_C <= self.rubber_Tg_C:
             raise ValueError("drag test parameter ambient_C must lie above rubber_Tg_C (WLF holds above Tg)")
+        if self.ambient_C - self.warmup_deficit_K <= self.rubber_Tg_C:
+            raise ValueError("drag test parameter warmup_deficit_K puts the cold rubber at or below rubber_Tg_C "
+                             "(WLF holds above Tg)")
 
     @classmethod
     def from_config(cls, config: dict) -> DragTestSpec:
@@ -534,6 +568,16 @@ class DragTestSpec:
         """WLF shift of the true rubber from its reference temperature (universal constants, true Tg)."""
         Ts = self.rubber_Tg_C + WLF_TS_OFFSET_K
         return wlf_log10_aT(T_C, Ts) - wlf_log10_aT(self.rubber_reference_C, Ts)
+
+    def adhesion(self, log10_v_red):
+        """The adhesion term of the kinetic ``mu`` at ``log10(v aT)`` (v in m/s)."""
+        u = (np.asarray(log10_v_red, dtype=np.float64) - self.adhesion_log10_peak_m_s) / self.adhesion_width_decades
+        return self.adhesion_mu * np.exp(-0.5 * u * u)
+
+    def cold(self, sliding_m):
+        """The warm-up deficit of the rubber, K, after sliding ``sliding_m``."""
+        s = np.clip(np.asarray(sliding_m, dtype=np.float64), 0.0, None)
+        return self.warmup_deficit_K * np.exp(-s / self.warmup_length_m)
 
 
 # ---------------------------------------------------------------------------
@@ -909,10 +953,10 @@ class LoadedDrag:
         cp_z = (press * windows).sum(axis=(1, 2)) / weight
 
         # Friction table over log10(v aT): the slowest feed at the hottest contact to the
-        # fastest feed at ambient.
+        # fastest feed at the coldest rubber (ambient less any warm-up deficit).
         speeds = np.asarray(spec.speeds_m_min) * M_MIN_TO_M_S
         lo = math.log10(speeds.min()) + float(spec.log10_aT(spec.ambient_C + spec.max_rise_K))
-        hi = math.log10(speeds.max()) + float(spec.log10_aT(spec.ambient_C))
+        hi = math.log10(speeds.max()) + float(spec.log10_aT(spec.ambient_C - spec.warmup_deficit_K))
         step = spec.table_step_decades
         n_v = max(4, int(math.ceil((hi - lo) / step - _COUNT_SLACK)) + 1)
         lv = lo + np.arange(n_v) * step
@@ -1121,7 +1165,8 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
     t_on = np.clip(t - t0, 0.0, move_s)
     t_off = np.clip(t - t0 - move_s, 0.0, None)
     x_blk = X.copy()
-    T = np.full(n_log, spec.ambient_C)
+    cold = spec.cold(X - line.x_start_m)
+    T = spec.ambient_C - cold
     lv_feed = math.log10(V)
     # The table spans the slowest feed at the hottest contact to the fastest at ambient.
     fastest = loaded.log10_v_red[-1] - float(spec.log10_aT(spec.ambient_C))
@@ -1130,8 +1175,12 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
         raise ValueError(f"a feed of {speed_m_min} m/min lies outside the friction table (speeds_m_min "
                          f"{min(spec.speeds_m_min)}-{max(spec.speeds_m_min)} m/min)")
     max_lv = float(spec.log10_aT(spec.ambient_C + spec.max_rise_K))
+    def kinetic(T):
+        lv = lv_feed + spec.log10_aT(np.minimum(T, spec.ambient_C + spec.max_rise_K))
+        return loaded.mu(x_blk, lv) + spec.adhesion(lv)
+
     for _ in range(_THERMAL_ITERATIONS):
-        mu = loaded.mu(x_blk, lv_feed + spec.log10_aT(np.minimum(T, spec.ambient_C + spec.max_rise_K)))
+        mu = kinetic(T)
         fz = loaded.at_stations(loaded.fz_N, x_blk)
         x_blk = np.maximum(line.x_start_m, X - mu * fz / k)
         if not spec.flash_heating:
@@ -1147,11 +1196,11 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
                                          e_counter)
                 - flash_temperature_rise_K(mean_flux, 1.0, 1.0, t_off, spec.effusivity_rubber_W_s05_per_m2_K,
                                            e_counter))
-        T = spec.ambient_C + rise
+        T = spec.ambient_C + rise - cold
     if float(spec.log10_aT(T.max())) < max_lv - 1e-12:
         warnings.warn(f"contact temperature {T.max():.1f} C exceeds the friction table's ambient + "
                       f"{spec.max_rise_K} K: mu is clamped there", UserWarning, stacklevel=2)
-    mu = loaded.mu(x_blk, lv_feed + spec.log10_aT(np.minimum(T, spec.ambient_C + spec.max_rise_K)))
+    mu = kinetic(T)
     fz = loaded.at_stations(loaded.fz_N, x_blk)
     sigma0 = loaded.at_stations(loaded.sigma0_Pa, x_blk)
     fraction = loaded.at_stations(loaded.contact_fraction, x_blk)
@@ -1224,14 +1273,15 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
     # Thermal image: face average (contact share of the face) camera_delay_s after the stop.
     moving = Xd > 0
     mean_fraction = float(fraction[moving].mean()) if moving.any() else float(fraction.mean())
-    T_after = spec.ambient_C
+    T_before = spec.ambient_C - float(spec.cold(0.0))
+    T_after = spec.ambient_C - float(spec.cold(line.length_m))
     if spec.flash_heating and move_s > 0:
         total_flux = float(mean_flux[-1])  # the mean flux over the whole move (t_on = move_s at the end)
         rise_img = (flash_temperature_rise_K(total_flux, 1.0, 1.0, move_s + spec.camera_delay_s,
                                              spec.effusivity_rubber_W_s05_per_m2_K, e_counter)
                     - flash_temperature_rise_K(total_flux, 1.0, 1.0, spec.camera_delay_s,
                                                spec.effusivity_rubber_W_s05_per_m2_K, e_counter))
-        T_after = spec.ambient_C + mean_fraction * rise_img
+        T_after += mean_fraction * rise_img
     info = {
         "surface": line.surface, "section": line.section, "displacement_m": loaded.displacement_m,
         "speed_m_min": float(speed_m_min), "sample_rate_Hz": rate, "internal_rate_Hz": fs,
@@ -1239,7 +1289,7 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
         "natural_frequency_Hz": loaded.natural_frequency_Hz, "mean_contact_fraction": mean_fraction,
         "max_temperature_C": float(T.max()),
     }
-    return DragRunResult(log, truth, float(spec.ambient_C), float(T_after), info)
+    return DragRunResult(log, truth, T_before, float(T_after), info)
 
 
 def iter_drag_tests(sections: dict[str, Section], spec: DragTestSpec, seed: int, runs=None):

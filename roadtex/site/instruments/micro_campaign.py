@@ -130,7 +130,16 @@ _IMPRINT_KEYS = {"displacements_mm": ("displacements_m", MM), "scale_line_length
 _THERMAL_KEYS = {"calibration_interval_s": ("interval_s", None), "calibration_duration_s": ("duration_s", None),
                  "water_start_C": ("water_start_C", None), "reference_accuracy_C": ("accuracy_C", None)}
 _TOP_KEYS = ("enabled", "ambient_C", "tread_block", "laser_scanner", "scan_targets", "drag", "rubber_rig",
-             "imprints", "thermal")
+             "imprints", "thermal", "effects")
+#: Physical effects of the bench's measured world (``campaign.micro.effects``): per effect, its
+#: parameters as (DragTestSpec field, factor to SI or None), and the parameters it requires.
+MICRO_EFFECTS = {
+    "rubber_warmup": ({"deficit_K": ("warmup_deficit_K", None), "length_mm": ("warmup_length_m", MM)},
+                      ("deficit_K",)),
+    "rubber_tg": ({"tg_C": ("rubber_Tg_C", None)}, ("tg_C",)),
+    "adhesion": ({"mu": ("adhesion_mu", None), "log10_peak_speed_m_s": ("adhesion_log10_peak_m_s", None),
+                  "width_decades": ("adhesion_width_decades", None)}, ("mu",)),
+}
 
 
 # ---------------------------------------------------------------------------
@@ -166,6 +175,47 @@ def micro_config(cfg: dict) -> dict:
     if unknown:
         raise ValueError(f"unknown key campaign.micro.{unknown[0]}; known: {sorted(_TOP_KEYS)}")
     return micro
+
+
+def effect_values(effects) -> dict:
+    """DragTestSpec fields of the configured micro effects (``campaign.micro.effects``).
+
+    Raises
+    ------
+    ValueError
+        Naming the effect entry: an unknown effect or parameter, a missing
+        required parameter, a non-numeric value or an effect listed twice.
+    """
+    if effects is None:
+        return {}
+    if not isinstance(effects, list):
+        raise ValueError(f"campaign.micro.effects must be a list, got {type(effects).__name__}")
+    out, seen = {}, set()
+    for k, e in enumerate(effects):
+        where = f"campaign.micro.effects[{k}]"
+        if not isinstance(e, dict) or "name" not in e:
+            raise ValueError(f"{where} must be a mapping with a name; known effects: {sorted(MICRO_EFFECTS)}")
+        name = e["name"]
+        if name not in MICRO_EFFECTS:
+            raise ValueError(f"{where}: unknown effect {name!r}; known: {sorted(MICRO_EFFECTS)}")
+        if name in seen:
+            raise ValueError(f"{where}: effect {name!r} is listed twice")
+        seen.add(name)
+        keys, required = MICRO_EFFECTS[name]
+        unknown = sorted(set(e) - set(keys) - {"name"})
+        if unknown:
+            raise ValueError(f"{where} ({name}): unknown parameter {unknown[0]!r}; known: {sorted(keys)}")
+        missing = [r for r in required if r not in e]
+        if missing:
+            raise ValueError(f"{where} ({name}): parameter {missing[0]!r} is required")
+        for key, value in e.items():
+            if key == "name":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{where} ({name}): {key} must be a number, got {value!r}")
+            field, factor = keys[key]
+            out[field] = float(value) * (factor or 1.0)
+    return out
 
 
 def enabled(cfg: dict) -> bool:
@@ -231,12 +281,13 @@ class MicroCampaignSpec:
         drag_cfg = micro.get("drag") or {}
         drag_values = _convert(drag_cfg, _DRAG_KEYS, "drag")
         overrides = dict(drag_cfg.get("overrides") or {})
-        own = set(drag_values) | set(block) | {"scan_targets", "ambient_C"}
+        effects = effect_values(micro.get("effects"))
+        own = set(drag_values) | set(block) | set(effects) | {"scan_targets", "ambient_C"}
         clash = sorted(own & set(overrides))
         if clash:
-            raise ValueError(f"campaign.micro.drag.overrides.{clash[0]} is set by its own campaign.micro key; "
-                             "set it there")
-        drag = ft.DragTestSpec.from_config({**overrides, **drag_values, **block, "scan_targets": targets,
+            raise ValueError(f"campaign.micro.drag.overrides.{clash[0]} is set by its own campaign.micro key "
+                             "or effect; set it there")
+        drag = ft.DragTestSpec.from_config({**overrides, **drag_values, **block, **effects, "scan_targets": targets,
                                             "ambient_C": ambient_C})
         rig = rr.RubberRigSpec(**_convert(micro.get("rubber_rig"), _RIG_KEYS, "rubber_rig"), **block)
         imprints = _convert(micro.get("imprints"), _IMPRINT_KEYS, "imprints")
@@ -653,6 +704,7 @@ def write_drag_surface(spec: MicroCampaignSpec, site: dict[str, Section], surfac
         _write_json(out / truth_json, {
             "run": drag_id(run), "run_id": run.run_id, "info": result.info,
             "T_before_C": result.T_before_C, "T_after_C": result.T_after_C,
+            "effects": {f: getattr(spec.drag, f) for keys, _ in MICRO_EFFECTS.values() for f, _ in keys.values()},
             "thermal": {"true_mean_before_C": frames.true_mean_before_C,
                         "true_mean_after_C": frames.true_mean_after_C},
             "drag_line": {"section": line.section, "x_start_m": line.x_start_m, "x_end_m": line.x_end_m,

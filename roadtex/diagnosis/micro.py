@@ -1,0 +1,583 @@
+"""The micro diagnosis: tread-block drag tests against the friction estimate on scan position.
+
+A case is one drag run (surface, displacement, speed): the force table's
+``mu`` in 1 mm bins of the block position against the estimate at the same
+positions (:func:`micro_cases`). Training and held-out cases are split by
+speed (every other speed by default): a cause fitted at some feeds must
+predict the others.
+
+The estimate depends on the feed ``v`` and the rubber temperature ``T`` only
+through the reduced speed ``v aT(T)``, so every candidate that changes the
+rubber's temperature or its WLF shift is evaluated exactly, not linearised,
+from one table per case: the estimate re-run with the master curve shifted
+by ``delta`` decades of frequency on a grid of ``delta``
+(:func:`shift_table`, :class:`ShiftTable`). The extended prediction of a case
+is::
+
+    mu(x) = s * mu_est(x; delta(x)) + a * exp(-((log10(v aT(x)) - p) / w)^2 / 2)
+
+with ``delta(x) = log10 aT(T(x); Tg) - log10 aT(T_est; Tg_model)``. Its state
+(``s``, ``Tg``, the warm-up length, ``a``, ``p``) is carried in the case
+(:func:`predict`); each candidate fits its own part with the rest held:
+
+========================== ============================================== ==========================
+candidate                  extension                                      parameter
+========================== ============================================== ==========================
+``baseline_refit``         the rubber's loss scaled (mis-calibration of   ``loss_scale`` (closed form)
+                           the loop's damping: the estimate is linear in
+                           ``E''``)
+``flash_temperature``      WLF shift with a fitted glass transition: the  ``tg_C`` (grid + parabola)
+                           error grows with the measured temperature
+``rubber_warmup``          the rubber warms from the before frame's       ``warmup_length_mm``
+                           temperature to the after frame's as            (log grid + parabola)
+                           ``exp(-s / L)`` in the sliding distance ``s``
+``adhesion``               a Grosch-like adhesion term over the reduced   ``adhesion_mu`` (closed form),
+                           speed, added to the hysteresis estimate        peak ``p`` (grid)
+``fine_texture``           the window spectra continued self-affinely     ``lambda_min_mm``
+                           below the scanner's resolution (texture the    (log grid + parabola)
+                           laser cannot see)
+========================== ============================================== ==========================
+
+Nothing here knows the virtual bench: it reads the friction stage's
+artefacts (docs/formats.md) and the friction library's estimator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from roadtex.diagnosis.engine import Candidate, Case, _correlation_inflation, _scale, diagnose
+from roadtex.friction.rubber import WLF_TS_OFFSET_K, ShiftedModulus, wlf_log10_aT
+
+__all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "RubberWarmup", "ShiftTable",
+           "extended_predictions", "micro_candidates", "micro_cases", "predict", "run_micro_diagnosis",
+           "shift_table", "training_speeds"]
+
+#: The state of an unextended case (see :func:`predict`).
+BASE_STATE = {"loss_scale": 1.0, "tg_C": None, "warmup_length_m": None, "adhesion_mu": 0.0,
+              "adhesion_log10_peak_m_s": None, "adhesion_width_decades": None, "fine_lambda_m": None,
+              "master_shift_decades": 0.0, "loss_slope": 0.0, "log10_reference_speed_m_s": 0.0}
+#: Label of a case's samples within the configured start region (warm-up, the thesis's first block).
+START = "start"
+REST = "rest"
+
+
+@dataclasses.dataclass(frozen=True)
+class ShiftTable:
+    """The estimate of one case along x at shifts of the master curve.
+
+    Attributes
+    ----------
+    delta : ndarray, shape (n,)
+        Extra shift of the reduced frequency, decades (increasing, evenly spaced).
+    mu : ndarray, shape (n, n_x)
+        The estimate at each shift; ``delta = 0`` is the study's estimate.
+    """
+
+    delta: np.ndarray
+    mu: np.ndarray
+
+    def __post_init__(self):
+        d = np.asarray(self.delta, dtype=np.float64)
+        if d.ndim != 1 or d.size < 2 or not np.all(np.diff(d) > 0):
+            raise ValueError("a shift table needs at least two increasing shifts")
+        if np.asarray(self.mu).shape[0] != d.size:
+            raise ValueError("a shift table needs one row of mu per shift")
+
+    def __call__(self, delta) -> np.ndarray:
+        """The estimate at a shift per position (linear in ``log mu`` between nodes; clamped to the table)."""
+        n_x = self.mu.shape[1]
+        d = np.broadcast_to(np.asarray(delta, dtype=np.float64), (n_x,))
+        d = np.clip(d, self.delta[0], self.delta[-1])
+        k = np.clip(np.searchsorted(self.delta, d, side="right") - 1, 0, self.delta.size - 2)
+        w = (d - self.delta[k]) / (self.delta[k + 1] - self.delta[k])
+        cols = np.arange(n_x)
+        a, b = self.mu[k, cols], self.mu[k + 1, cols]
+        # log-linear where both ends are positive (mu changes by decades over a decade of shift), else linear.
+        pos = (a > 0) & (b > 0)
+        out = (1.0 - w) * a + w * b
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[pos] = np.exp((1.0 - w[pos]) * np.log(a[pos]) + w[pos] * np.log(b[pos]))
+        return out
+
+    def clamped(self, delta) -> bool:
+        """Whether any requested shift lies outside the table."""
+        d = np.asarray(delta, dtype=np.float64)
+        return bool(np.any(d < self.delta[0] - 1e-12) or np.any(d > self.delta[-1] + 1e-12))
+
+
+def shift_table(estimate, deltas) -> ShiftTable:
+    """Evaluate ``estimate(rubber_shift)`` at each shift.
+
+    Parameters
+    ----------
+    estimate : callable
+        ``estimate(shift) -> mu along x`` for a master curve shifted by
+        ``shift`` decades (a function of
+        :class:`~roadtex.friction.rubber.ShiftedModulus`; see
+        :func:`estimate_function`).
+    deltas : sequence of float
+    """
+    deltas = np.asarray(deltas, dtype=np.float64)
+    return ShiftTable(deltas, np.vstack([np.asarray(estimate(float(d)), dtype=np.float64) for d in deltas]))
+
+
+def estimate_function(spectra, conditions: Mapping, params, rubber, extension=None):
+    """``shift -> mu along the windows`` of the configured estimator at a measured condition.
+
+    ``params`` are the estimate's :class:`~roadtex.friction.estimate.EstimateParams`
+    (one estimator), ``rubber`` its material at the reference temperature.
+    WLF warnings (below Tg) are the estimate's own and are not repeated here.
+    """
+    from roadtex.friction.estimate import estimate_from_spectra
+
+    (estimator,) = params.estimators
+
+    def run(shift: float) -> np.ndarray:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            est = estimate_from_spectra(spectra, conditions["speed_m_s"], conditions["sigma0_Pa"],
+                                        conditions["temperature_C"], ShiftedModulus(rubber, shift), params,
+                                        extension=extension)
+        return est[f"mu_{estimator}"].to_numpy()
+
+    return run
+
+
+@dataclasses.dataclass
+class MicroRecord:
+    """One drag run and its estimate on the estimate's window positions.
+
+    Attributes
+    ----------
+    surface : str
+    displacement_mm, speed_m_min : float
+    x_m : ndarray
+        Window centres (block positions in the scan's frame).
+    measured : ndarray
+        The run's ``mu`` at ``x_m`` (NaN where not sliding).
+    table : ShiftTable
+        The estimate at shifts of the master curve (``delta = 0``: as estimated).
+    T_estimate_C, T_before_C, T_after_C : float
+        The estimate's rubber temperature and the thermal frames'.
+    fine : ShiftTable or None
+        The ratio of the estimate with the PSD continued below the scan's
+        resolution to the estimate, along x, at ``log10`` of the continued
+        spectrum's shortest wavelength (m) on a grid
+        (:class:`~roadtex.friction.psd_extension.PsdExtension`); None: the
+        sub-resolution candidate is not evaluated.
+    """
+
+    surface: str
+    displacement_mm: float
+    speed_m_min: float
+    x_m: np.ndarray
+    measured: np.ndarray
+    table: ShiftTable
+    T_estimate_C: float
+    T_before_C: float
+    T_after_C: float
+    fine: ShiftTable | None = None
+
+    @property
+    def case_id(self) -> str:
+        return f"{self.surface}_d{self.displacement_mm:g}mm_v{self.speed_m_min:g}mpm"
+
+
+def training_speeds(speeds, chosen=None) -> list[float]:
+    """The training speeds: ``chosen``, or every other speed from the slowest (the rest are held out)."""
+    speeds = sorted({float(v) for v in speeds})
+    if chosen is None:
+        return speeds[::2]
+    chosen = sorted({float(v) for v in chosen})
+    missing = [v for v in chosen if not any(math.isclose(v, s, rel_tol=1e-9) for s in speeds)]
+    if missing:
+        raise ValueError(f"diagnosis.micro.training_speeds_m_min {missing} are not speeds of the drag tests "
+                         f"({speeds})")
+    return chosen
+
+
+def micro_cases(records: Sequence[MicroRecord], cfg: Mapping, model: Mapping) -> list[Case]:
+    """The cases of the micro diagnosis.
+
+    Parameters
+    ----------
+    records : sequence of MicroRecord
+    cfg : mapping
+        ``config["diagnosis"]["micro"]``.
+    model : mapping
+        ``tg_C`` and ``reference_temperature_C`` of the estimate's rubber.
+    """
+    train = training_speeds([r.speed_m_min for r in records], cfg.get("training_speeds_m_min"))
+    start_m = float(cfg["start_region_mm"]) * 1e-3
+    cases = []
+    for r in records:
+        x = np.asarray(r.x_m, dtype=np.float64)
+        measured = np.asarray(r.measured, dtype=np.float64)
+        sliding = x - x[0]
+        labels = np.where(sliding < start_m, START, REST)
+        meta = {"record": r, "sliding_m": sliding, "speed_m_s": r.speed_m_min / 60.0,
+                "model_tg_C": float(model["tg_C"]), "reference_C": float(model["reference_temperature_C"]),
+                "state": dict(BASE_STATE), "surface": r.surface, "displacement_mm": r.displacement_mm,
+                "speed_m_min": r.speed_m_min}
+        training = any(math.isclose(r.speed_m_min, v, rel_tol=1e-9) for v in train)
+        case = Case(r.case_id, training, float(np.median(np.diff(x))) if x.size > 1 else 1e-3, measured,
+                    r.table(0.0), labels=labels, meta=meta)
+        cases.append(case)
+    return cases
+
+
+def _log10_aT(T_C, tg_C: float, reference_C: float):
+    Ts = tg_C + WLF_TS_OFFSET_K
+    return wlf_log10_aT(T_C, Ts) - wlf_log10_aT(reference_C, Ts)
+
+
+def _temperature(case: Case, state: Mapping) -> np.ndarray:
+    r: MicroRecord = case.meta["record"]
+    n = case.measured.size
+    L = state["warmup_length_m"]
+    if L is None:
+        return np.full(n, r.T_estimate_C)
+    return r.T_after_C - (r.T_after_C - r.T_before_C) * np.exp(-case.meta["sliding_m"] / L)
+
+
+def _parts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
+    """The hysteresis estimate (before the loss scale) and the adhesion shape (per unit ``adhesion_mu``)."""
+    r: MicroRecord = case.meta["record"]
+    tg_model, ref = case.meta["model_tg_C"], case.meta["reference_C"]
+    tg = tg_model if state["tg_C"] is None else state["tg_C"]
+    T = _temperature(case, state)
+    shift = _log10_aT(T, tg, ref) + state["master_shift_decades"]
+    hysteresis = r.table(shift - _log10_aT(r.T_estimate_C, tg_model, ref))
+    if state["loss_slope"]:
+        # A loss modulus steeper or flatter by n in log-log multiplies the estimate by about (v aT)^n.
+        log_red = math.log10(case.meta["speed_m_s"]) + shift
+        hysteresis = hysteresis * 10.0 ** (state["loss_slope"] * (log_red - state["log10_reference_speed_m_s"]))
+    if state["fine_lambda_m"] is not None:
+        # The continuation's ratio, taken at the study's shift, applied at any other (documented approximation).
+        hysteresis = hysteresis * r.fine(math.log10(state["fine_lambda_m"]))
+    peak = state["adhesion_log10_peak_m_s"]
+    if peak is None:
+        return hysteresis, np.zeros_like(hysteresis)
+    u = (math.log10(case.meta["speed_m_s"]) + shift - peak) / state["adhesion_width_decades"]
+    return hysteresis, np.exp(-0.5 * u * u)
+
+
+def predict(case: Case, state: Mapping) -> np.ndarray:
+    """The extended prediction of a case for an extension state (keys of :data:`BASE_STATE`)."""
+    hysteresis, shape = _parts(case, state)
+    return state["loss_scale"] * hysteresis + state["adhesion_mu"] * shape
+
+
+def _usable(case: Case, pred: np.ndarray) -> np.ndarray:
+    return np.isfinite(case.measured) & np.isfinite(pred)
+
+
+def _sse(cases: Sequence[Case], states: Sequence[Mapping]) -> tuple[float, int]:
+    total, n = 0.0, 0
+    for c, s in zip(cases, states):
+        p = predict(c, s)
+        use = _usable(c, p)
+        r = c.measured[use] - p[use]
+        total += float(r @ r)
+        n += int(use.sum())
+    return total, n
+
+
+def _grid_fit(cases: Sequence[Case], grid: np.ndarray, states_at, transform=None) -> dict:
+    """Minimise the training sum of squares over a 1-D grid, refine by a parabola, standard error from
+    its curvature (inflated for the residual's correlation).
+
+    ``states_at(value)`` gives every case's state at a parameter value;
+    ``transform`` maps grid values to the fitted parameter's own scale
+    (the parabola is fitted in grid units).
+    """
+    sse = np.array([_sse(cases, states_at(v))[0] for v in grid])
+    if not np.any(np.isfinite(sse)):
+        raise ValueError("no grid value gives a finite prediction")
+    k = int(np.nanargmin(sse))
+    best, se, at_edge = float(grid[k]), float("nan"), k in (0, grid.size - 1)
+    if not at_edge:
+        x3, y3 = grid[k - 1: k + 2], sse[k - 1: k + 2]
+        a, b, _ = np.polyfit(x3, y3, 2)
+        if a > 0:
+            best = float(np.clip(-b / (2 * a), x3[0], x3[2]))
+            sse_best, n = _sse(cases, states_at(best))
+            # Var(theta) = s^2 / a for SSE ~ a (theta - theta0)^2 + const, with s^2 = SSE / (n - 1).
+            var = sse_best / max(n - 1, 1) / a
+            h = 0.5 * (x3[2] - x3[0])
+            resid, slope = [], []
+            for c, s_lo, s_hi, s0 in zip(cases, states_at(best - h / 2), states_at(best + h / 2), states_at(best)):
+                p0, dp = predict(c, s0), (predict(c, s_hi) - predict(c, s_lo)) / h
+                use = _usable(c, p0) & np.isfinite(dp)
+                resid.append((c.measured - p0)[use])
+                slope.append(dp[use])
+            var *= _correlation_inflation(np.concatenate(resid), np.concatenate(slope))
+            se = math.sqrt(max(var, 0.0))
+    out = {"value": best, "se": se, "at_edge": at_edge}
+    if transform is not None:
+        out["value_native"] = transform(best)
+        # A standard error beyond the searched range is no standard error: report it as unknown.
+        ok = math.isfinite(se) and se < float(grid[-1] - grid[0])
+        out["se_native"] = abs(transform(best + se) - transform(best)) if ok else float("nan")
+    return out
+
+
+class _MicroCandidate(Candidate):
+    """A candidate that edits the case's extension state; :meth:`update` carries it to later rounds."""
+
+    def _states(self, cases, params):
+        return [{**c.meta["state"], **self.state_change(c, params)} for c in cases]
+
+    def state_change(self, case: Case, params: Mapping) -> dict:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def apply(self, case, params):
+        return predict(case, {**case.meta["state"], **self.state_change(case, params)})
+
+    def update(self, case, params):
+        state = {**case.meta["state"], **self.state_change(case, params)}
+        return dataclasses.replace(case, predicted=predict(case, state), meta={**case.meta, "state": state})
+
+
+class LossScale(_MicroCandidate):
+    """Baseline re-fit of the rubber the estimate used: its master curve's level (the loss modulus
+    scaled; the estimate is linear in ``E''`` at fixed penetration) and its position (shifted in
+    frequency), the two things a loss taken from a hysteresis loop at 5-70 rad/s leaves
+    uncertain at the texture's frequencies. The scale in closed form at each shift of a grid."""
+
+    name = "baseline_refit"
+    signature = "residual in the span of the rubber's level and position: proportional to the estimate, " \
+                "or following its speed dependence"
+
+    def __init__(self, value_range=(0.05, 20.0), shift_range=(-2.0, 2.0), shift_step=0.25,
+                 slope_range=(-0.5, 0.5), slope_step=0.05):
+        self.range = tuple(float(v) for v in value_range)
+        self.shifts = np.arange(float(shift_range[0]), float(shift_range[1]) + 1e-9, float(shift_step))
+        self.slopes = np.arange(float(slope_range[0]), float(slope_range[1]) + 1e-9, float(slope_step))
+        for name, g in (("master-curve shifts", self.shifts), ("loss slopes", self.slopes)):
+            if g.size < 1 or not np.any(np.isclose(g, 0.0)):
+                raise ValueError(f"the baseline's {name} must include 0")
+        self.slopes[np.isclose(self.slopes, 0.0)] = 0.0
+
+    def _at(self, cases, shift, slope, ref):
+        m, p = [], []
+        for c in cases:
+            state = {**c.meta["state"], "master_shift_decades": float(shift), "loss_slope": float(slope),
+                     "log10_reference_speed_m_s": ref}
+            hysteresis, shape = _parts(c, state)
+            base = state["loss_scale"] * hysteresis
+            adh = state["adhesion_mu"] * shape
+            use = np.isfinite(c.measured) & np.isfinite(base) & np.isfinite(adh)
+            m.append((c.measured - adh)[use])
+            p.append(base[use])
+        if not m or sum(x.size for x in m) < 3:
+            raise ValueError("too few samples to fit")
+        m, p = np.concatenate(m), np.concatenate(p)
+        g, se = _scale(m, p)
+        r = m - g * p
+        return g, se, float(r @ r)
+
+    def fit(self, cases):
+        # The slope pivots about the training runs' middle feed, so the scale stays the level there.
+        ref = float(np.mean([math.log10(c.meta["speed_m_s"]) for c in cases]))
+        grid = [(d, n) for d in self.shifts for n in self.slopes]
+        fits = [self._at(cases, d, n, ref) for d, n in grid]
+        k = int(np.argmin([f[2] for f in fits]))
+        g, se, _ = fits[k]
+        d, n = grid[k]
+        s0 = cases[0].meta["state"]["loss_scale"]
+        return {"loss_scale": g * s0, "loss_scale_se": se * s0, "master_shift_decades": float(d),
+                "loss_slope": float(n), "log10_reference_speed_m_s": ref,
+                "at_grid_edge": bool((self.shifts.size > 1 and d in (self.shifts[0], self.shifts[-1]))
+                                     or (self.slopes.size > 1 and n in (self.slopes[0], self.slopes[-1])))}
+
+    def state_change(self, case, params):
+        return {k: params[k] for k in ("loss_scale", "master_shift_decades", "loss_slope",
+                                       "log10_reference_speed_m_s")}
+
+    def check(self, cases, params):
+        lo, hi = self.range
+        s = params["loss_scale"]
+        return None if lo <= s <= hi else f"unphysical: loss_scale = {s:.3g} outside [{lo:g}, {hi:g}]"
+
+
+class FlashTemperature(_MicroCandidate):
+    """The rubber's glass transition differs from the model's: the WLF shift at the measured
+    (flash) temperature is wrong by an amount that grows with the temperature's distance from the
+    master curve's."""
+
+    name = "flash_temperature"
+    signature = "residual growing with the measured temperature rise across speeds and displacements"
+
+    def __init__(self, tg_range_C=(-70.0, 0.0), step_K=2.5):
+        self.grid = np.arange(float(tg_range_C[0]), float(tg_range_C[1]) + 1e-9, float(step_K))
+        if self.grid.size < 3:
+            raise ValueError("diagnosis.micro.tg_range_C must span at least two steps")
+
+    def state_change(self, case, params):
+        return {"tg_C": params["tg_C"]}
+
+    def fit(self, cases):
+        r = _grid_fit(cases, self.grid, lambda v: [{**c.meta["state"], "tg_C": float(v)} for c in cases])
+        return {"tg_C": r["value"], "tg_C_se": r["se"], "at_grid_edge": r["at_edge"],
+                "model_tg_C": cases[0].meta["model_tg_C"]}
+
+    def check(self, cases, params):
+        if params["at_grid_edge"]:
+            return f"Tg = {params['tg_C']:.3g} C at the edge of the searched range: not identified"
+        return None
+
+
+class RubberWarmup(_MicroCandidate):
+    """Cold rubber: the tread warms from the before frame's temperature to the after frame's over
+    the first ``L`` of sliding (the thesis's first block), where the estimate used one temperature."""
+
+    name = "rubber_warmup"
+    signature = "residual at the start of every run, decaying with sliding distance, scaled by the frames' difference"
+    region = START
+
+    def __init__(self, length_range_mm=(2.0, 200.0), n_grid=25):
+        lo, hi = (math.log(float(v) * 1e-3) for v in length_range_mm)
+        self.grid = np.linspace(lo, hi, int(n_grid))
+
+    def state_change(self, case, params):
+        return {"warmup_length_m": params["warmup_length_mm"] * 1e-3}
+
+    def fit(self, cases):
+        r = _grid_fit(cases, self.grid,
+                      lambda v: [{**c.meta["state"], "warmup_length_m": math.exp(v)} for c in cases],
+                      transform=lambda v: math.exp(v) * 1e3)
+        deficits = [c.meta["record"].T_after_C - c.meta["record"].T_before_C for c in cases]
+        return {"warmup_length_mm": r["value_native"], "warmup_length_mm_se": r["se_native"],
+                "at_grid_edge": r["at_edge"], "mean_frame_difference_K": float(np.mean(deficits))}
+
+    def check(self, cases, params):
+        if params["at_grid_edge"]:
+            return f"warm-up length {params['warmup_length_mm']:.3g} mm at the edge of the searched range"
+        return None
+
+
+class Adhesion(_MicroCandidate):
+    """An adhesion contribution on top of the hysteresis estimate: a Gaussian over the reduced speed
+    (Grosch 1963), amplitude fitted in closed form at each peak of a grid."""
+
+    name = "adhesion"
+    signature = "additive residual independent of the texture pattern, varying with the reduced speed"
+
+    def __init__(self, peak_range=(-5.0, -1.0), step_decades=0.25, width_decades=1.5, max_mu=2.0):
+        self.grid = np.arange(float(peak_range[0]), float(peak_range[1]) + 1e-9, float(step_decades))
+        self.width, self.max_mu = float(width_decades), float(max_mu)
+
+    def state_change(self, case, params):
+        return {"adhesion_mu": params["adhesion_mu"], "adhesion_log10_peak_m_s": params["log10_peak_speed_m_s"],
+                "adhesion_width_decades": params["width_decades"]}
+
+    def _amplitude(self, cases, peak):
+        m, p = [], []
+        for c in cases:
+            state = {**c.meta["state"], "adhesion_log10_peak_m_s": float(peak), "adhesion_width_decades": self.width}
+            hysteresis, shape = _parts(c, state)
+            base = state["loss_scale"] * hysteresis
+            use = np.isfinite(c.measured) & np.isfinite(base) & np.isfinite(shape)
+            m.append((c.measured - base)[use])
+            p.append(shape[use])
+        m, p = np.concatenate(m), np.concatenate(p)
+        a, se = _scale(m, p)
+        r = m - a * p
+        return a, se, float(r @ r), float(np.mean(a * p))
+
+    def fit(self, cases):
+        if not cases or sum(np.isfinite(c.measured).sum() for c in cases) < 3:
+            raise ValueError("too few samples to fit")
+        fits = [self._amplitude(cases, peak) for peak in self.grid]
+        k = int(np.argmin([f[2] for f in fits]))
+        a, se, _, mean_term = fits[k]
+        return {"adhesion_mu": a, "adhesion_mu_se": se, "log10_peak_speed_m_s": float(self.grid[k]),
+                "width_decades": self.width, "mean_adhesion_mu": mean_term}
+
+    def check(self, cases, params):
+        a = params["adhesion_mu"]
+        if not 0 <= a <= self.max_mu:
+            return f"unphysical: adhesion mu {a:.3g} outside [0, {self.max_mu:g}]"
+        return None
+
+
+class FineTexture(_MicroCandidate):
+    """Texture below the scanner's resolution: the spectrum continued self-affinely (Hurst exponent from
+    the measured tail) down to a fitted shortest wavelength."""
+
+    name = "fine_texture"
+    signature = "estimate too low everywhere by a factor that follows the texture's roughness tail"
+
+    def state_change(self, case, params):
+        return {"fine_lambda_m": params["lambda_min_mm"] * 1e-3}
+
+    def fit(self, cases):
+        tables = [c.meta["record"].fine for c in cases]
+        if any(t is None for t in tables):
+            raise ValueError("the records carry no sub-resolution table")
+        grid = tables[0].delta
+        r = _grid_fit(cases, grid, lambda v: [{**c.meta["state"], "fine_lambda_m": 10.0 ** float(v)} for c in cases],
+                      transform=lambda v: 10.0 ** v * 1e3)
+        return {"lambda_min_mm": r["value_native"], "lambda_min_mm_se": r["se_native"], "at_grid_edge": r["at_edge"]}
+
+    def check(self, cases, params):
+        if params["at_grid_edge"]:
+            return f"shortest wavelength {params['lambda_min_mm']:.3g} mm at the edge of the searched range"
+        return None
+
+
+def micro_candidates(cfg: Mapping, fine: bool = True) -> tuple[list[Candidate], Candidate]:
+    """Named micro candidates and the baseline re-fit, from ``config["diagnosis"]["micro"]``."""
+    adh = cfg["adhesion"]
+    named = [FlashTemperature(cfg["tg_range_C"], cfg["tg_step_K"]),
+             RubberWarmup(cfg["warmup_length_range_mm"]),
+             Adhesion(adh["peak_range_log10_m_s"], adh["peak_step_decades"], adh["width_decades"], adh["max_mu"])]
+    if fine:
+        named.append(FineTexture())
+    return named, LossScale(cfg["loss_scale_range"], cfg["master_shift_range_decades"], cfg["shift_step_decades"],
+                            cfg["loss_slope_range"], cfg["loss_slope_step"])
+
+
+def run_micro_diagnosis(records: Sequence[MicroRecord], cfg: Mapping, model: Mapping, *, z: float,
+                        min_gain_pct: float, max_causes: int) -> tuple[dict, pd.DataFrame]:
+    """Diagnose the drag tests: the report and :func:`extended_predictions` of every case.
+
+    ``model``: ``tg_C``, ``reference_temperature_C``, ``estimator`` and
+    ``rubber_model`` of the estimate.
+    """
+    cases = micro_cases(records, cfg, model)
+    named, baseline = micro_candidates(cfg, fine=all(r.fine is not None for r in records))
+    result, final = diagnose(cases, named, baseline, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes,
+                             return_cases=True)
+    held = [c for c in cases if not c.training]
+    per_case = []
+    for c0, c1 in zip(cases, final):
+        per_case.append({"case": c0.case_id, "training": c0.training, "surface": c0.meta["surface"],
+                         "displacement_mm": c0.meta["displacement_mm"], "speed_m_min": c0.meta["speed_m_min"],
+                         "error_before_pct": c0.error_pct(), "error_after_pct": c1.error_pct()})
+    report = {"model": dict(model), "training_speeds_m_min": sorted({c.meta["speed_m_min"] for c in cases
+                                                                       if c.training}),
+              "heldout_speeds_m_min": sorted({c.meta["speed_m_min"] for c in held}),
+              **result, "cases": per_case,
+              "extension": dict(final[0].meta["state"]) if final else dict(BASE_STATE)}
+    return report, extended_predictions(cases, final)
+
+
+def extended_predictions(cases: Sequence[Case], final: Sequence[Case]) -> pd.DataFrame:
+    """Every case's positions, measurement, baseline and extended estimate (one frame)."""
+    frames = []
+    for c0, c1 in zip(cases, final):
+        r: MicroRecord = c0.meta["record"]
+        frames.append(pd.DataFrame({
+            "surface": r.surface, "displacement_mm": r.displacement_mm, "speed_m_min": r.speed_m_min,
+            "training": c0.training, "x_m": r.x_m, "mu_measured": c0.measured, "mu_baseline": c0.predicted,
+            "mu_extended": c1.predicted}))
+    return pd.concat(frames, ignore_index=True)

@@ -1,0 +1,132 @@
+"""The micro diagnosis's records from the friction stage's artefacts (docs/formats.md).
+
+For every estimate at the scan's own resolution: the conditions it ran at
+(its JSON sidecar), the run's ``mu`` in 1 mm bins (``positions.parquet``)
+interpolated onto the estimate's window centres, the thermal frames'
+temperatures, and the shift table of the configured estimator
+(:func:`roadtex.diagnosis.micro.shift_table`) re-run from the window spectra.
+The table's unshifted row must reproduce the estimate file (checked): the
+diagnosis judges the very estimate the tables report.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from roadtex.diagnosis.micro import MicroRecord, ShiftTable, estimate_function, shift_table
+from roadtex.errors import InputError
+
+__all__ = ["fine_nodes", "micro_records", "shift_nodes"]
+
+#: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
+_REPRODUCE_RTOL = 1e-6
+
+
+def shift_nodes(cfg: Mapping) -> np.ndarray:
+    """The shifts of the table, decades: ``shift_range_decades`` in ``shift_step_decades`` (0 included)."""
+    lo, hi = (float(v) for v in cfg["shift_range_decades"])
+    step = float(cfg["shift_step_decades"])
+    if not (lo < 0 < hi and step > 0):
+        raise ValueError("diagnosis.micro.shift_range_decades must bracket 0 and shift_step_decades be > 0")
+    n_lo, n_hi = int(math.floor(-lo / step + 1e-9)), int(math.floor(hi / step + 1e-9))
+    return np.arange(-n_lo, n_hi + 1) * step
+
+
+def _frame_temperatures(temperatures: pd.DataFrame, runs: Sequence[str], path: str) -> tuple[float, float]:
+    t = temperatures.set_index("run").reindex(list(runs))
+    for col in ("T_before_C", "T_after_C"):
+        if col not in t.columns or t[col].isna().any():
+            raise InputError(path, col, f"a temperature for the runs {list(runs)}")
+    return float(t["T_before_C"].mean()), float(t["T_after_C"].mean())
+
+
+def fine_nodes(cfg: Mapping) -> np.ndarray:
+    """``log10`` of the shortest wavelengths (m) the sub-resolution candidate tabulates."""
+    f = cfg["fine_texture"]
+    lo, hi = (float(v) * 1e-3 for v in f["lambda_min_range_mm"])
+    if not 0 < lo < hi:
+        raise ValueError("diagnosis.micro.fine_texture.lambda_min_range_mm must be two increasing positive lengths")
+    return np.linspace(math.log10(lo), math.log10(hi), int(f["n_grid"]))
+
+
+def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temperatures: pd.DataFrame,
+                  rubber_record: Mapping, friction_cfg: Mapping, model: Mapping, nodes, *, fine_cfg=None,
+                  temperatures_path: str = "temperatures.csv", progress=None) -> list[MicroRecord]:
+    """Records of every native-resolution estimate.
+
+    Parameters
+    ----------
+    estimates : mapping
+        ``(surface, d, v, resolution) -> DataFrame`` of
+        :func:`roadtex.friction.study.load_estimates` (``attrs["meta"]`` the sidecar).
+    spectra : mapping
+        ``surface -> WindowSpectra`` at the scan's own resolution.
+    positions : mapping
+        ``surface -> positions.parquet`` frame of the experiment.
+    temperatures : DataFrame
+        The thermal stage's per-run table.
+    rubber_record : mapping
+        ``rubber.json``.
+    friction_cfg : mapping
+        ``config["friction"]`` (``estimate`` and ``rubber``).
+    model : mapping
+        ``estimator`` and ``rubber_model`` diagnosed.
+    nodes : array_like
+        Shifts of the table (:func:`shift_nodes`).
+    fine_cfg : mapping, optional
+        ``diagnosis.micro`` to tabulate the sub-resolution candidate
+        (:func:`fine_nodes`); None leaves it out.
+    """
+    from roadtex.friction.psd_extension import PsdExtension
+    from roadtex.friction.rubber_fit import rubber_for_speed
+    from roadtex.friction.study import estimate_column, estimate_params
+
+    column = estimate_column(model["estimator"], model["rubber_model"])
+    native = {s: min(k[3] for k in estimates if k[0] == s) for s in {k[0] for k in estimates}}
+    records = []
+    for key in sorted(k for k in estimates if k[3] == native[k[0]]):
+        surface, d, v, _ = key
+        est = estimates[key]
+        meta = est.attrs["meta"]
+        cond = meta["conditions"]
+        if column not in est.columns:
+            raise ValueError(f"estimate {key} has no column {column!r}")
+        name, rubber_params = rubber_for_speed(rubber_record, model["rubber_model"], v)
+        sp = spectra[surface]
+        params = estimate_params(sp, {**friction_cfg["estimate"], "estimators": [model["estimator"]]},
+                                 friction_cfg["rubber"], name, rubber_params)
+        rubber = params.build_rubber()
+        table = shift_table(estimate_function(sp, cond, params, rubber), nodes)
+        x = est["x_m"].to_numpy()
+        zero = table(0.0)
+        stored = est[column].to_numpy()
+        if not np.allclose(zero, stored, rtol=_REPRODUCE_RTOL, atol=1e-12, equal_nan=True):
+            raise ValueError(f"the re-run estimate of {key} does not reproduce {column} of its file: the "
+                             "spectra, rubber or friction config changed since the estimate was made")
+        pos = positions[surface]
+        sel = pos[np.isclose(pos["displacement_mm"], d) & np.isclose(pos["speed_m_min"], v)].sort_values("x_m")
+        if sel.empty:
+            raise ValueError(f"no experiment positions on {surface} at {d:g} mm and {v:g} m/min")
+        measured = np.interp(x, sel["x_m"].to_numpy(), sel["mu_experimental"].to_numpy(), left=np.nan,
+                             right=np.nan)
+        T_before, T_after = _frame_temperatures(temperatures, cond["runs"], temperatures_path)
+        fine = None
+        if fine_cfg is not None:
+            f = fine_cfg["fine_texture"]
+            zero_safe = np.where(zero > 0, zero, np.nan)
+            rows = []
+            for lg in fine_nodes(fine_cfg):
+                ext = PsdExtension(10.0 ** lg, float(f["from_steps"]) * sp.dx_m, float(f["fit_decades"]))
+                mu_ext = estimate_function(sp, cond, params, rubber, extension=ext)(0.0)
+                # A flat window stays flat; elsewhere the continuation's ratio.
+                rows.append(np.where(np.isfinite(zero_safe), mu_ext / zero_safe, 1.0))
+            fine = ShiftTable(fine_nodes(fine_cfg), np.vstack(rows))
+        records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
+                                   T_before, T_after, fine))
+        if progress:
+            progress(f"{records[-1].case_id}: table of {len(nodes)} shifts")
+    return records

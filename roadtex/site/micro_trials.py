@@ -1,0 +1,131 @@
+"""Micro diagnosis trials: hide bench effects in a small drag-test world and record its runs in-process.
+
+The hidden-effect tests (tests/test_diagnosis_micro_bench.py) need a model
+that differs from the measured world *only* by the hidden effect, so that
+the diagnosis is judged on that effect and not on the estimator's own
+model-form error (the study's estimate differs from the bench in its
+resolution, contact and rubber; docs/diagnosis.md). Here the "estimate" is
+the world's own friction table (Persson's theory on the true surface with the
+true rubber at each station's pressure, :meth:`LoadedDrag.mu`) at the
+thermal frame's temperature after the run, with the model's Tg: exactly what
+an estimate on a perfect scan with a perfectly calibrated rubber would give.
+The runs are simulated by :func:`roadtex.site.instruments.force_table.simulate_drag`
+with the effects in the spec and processed as the study processes logs
+(:func:`roadtex.friction.experiment.surface_experiment`: steady sliding,
+1 mm bins); the temperatures are the true before/after face averages
+(the thermal camera's calibration is tested on its own).
+
+This module belongs to the virtual site: it may build the true world.
+Nothing in the diagnosis imports it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from roadtex.diagnosis.micro import MicroRecord, ShiftTable
+from roadtex.friction.experiment import DragLog, position_grid, surface_experiment
+from roadtex.friction.scan import DRAG_STEP_M
+from roadtex.site.instruments import force_table as ft
+from roadtex.site.instruments.micro_campaign import effect_values
+from roadtex.site.sections import Section
+
+__all__ = ["MicroTrial", "TRIAL_DIAGNOSIS"]
+
+#: How far below the room the model's friction table reaches (the table's range only).
+_TABLE_COLD_K = 30.0
+
+#: The diagnosis config of the trials: the study's, whose keys the trial tests rely on.
+TRIAL_DIAGNOSIS = {
+    "training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decades": [-3.0, 3.0],
+    "shift_step_decades": 0.25, "loss_scale_range": [0.05, 20.0], "master_shift_range_decades": [0.0, 0.0],
+    "loss_slope_range": [-1.0, 1.0], "loss_slope_step": 0.05, "tg_range_C": [-70.0, -15.0], "tg_step_K": 2.5,
+    "warmup_length_range_mm": [2.0, 200.0],
+    "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
+                 "max_mu": 2.0},
+    "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
+}
+
+
+@dataclasses.dataclass
+class MicroTrial:
+    """A small bench: one surface's drag line, its displacements and speeds, the model's spec.
+
+    Attributes
+    ----------
+    section : Section
+        The section the drag line lies on.
+    line : DragLine
+    spec : DragTestSpec
+        The model's (no effects); a trial's world is this spec with the effects' fields.
+    displacements_m, speeds_m_min : tuple of float
+    """
+
+    section: Section
+    line: ft.DragLine
+    spec: ft.DragTestSpec
+    displacements_m: tuple
+    speeds_m_min: tuple
+
+    def __post_init__(self):
+        self._surface = ft.DragSurface.prepare(self.section, self.line, self.spec)
+        self._loads: dict = {}
+        #: ``(displacement_m, speed) -> mean adhesion term`` of the last :meth:`records` (truth, for tests).
+        self.truth_adhesion: dict = {}
+
+    def _loaded(self, spec: ft.DragTestSpec, d: float) -> ft.LoadedDrag:
+        # Tg and the warm-up deficit shape the friction table; every other effect is a run-time field.
+        key = (spec.rubber_Tg_C, spec.warmup_deficit_K, d)
+        if key not in self._loads:
+            shaping = dataclasses.replace(self.spec, rubber_Tg_C=spec.rubber_Tg_C,
+                                          warmup_deficit_K=spec.warmup_deficit_K)
+            self._loads[key] = dataclasses.replace(self._surface, spec=shaping).loaded(d)
+        return self._loads[key].with_run_spec(spec)
+
+    def world(self, effects: Sequence[Mapping]) -> ft.DragTestSpec:
+        """The measured world's spec: the model's with the effects (``campaign.micro.effects`` entries)."""
+        return dataclasses.replace(self.spec, **effect_values(list(effects)))
+
+    def records(self, effects: Sequence[Mapping], seed: int) -> list[MicroRecord]:
+        """Every run of the world with ``effects``, processed, against the model's table."""
+        world = self.world(effects)
+        self.truth_adhesion = {}
+        grid = position_grid(self.line.x_start_m, self.line.x_end_m, DRAG_STEP_M)
+        deltas = np.arange(-12, 13) * 0.25
+        records = []
+        for d in self.displacements_m:
+            measured_load = self._loaded(world, d)
+            # The model's table reaches colder rubber than any run (a warm-up candidate asks for it).
+            model_load = self._loaded(dataclasses.replace(self.spec, warmup_deficit_K=_TABLE_COLD_K), d)
+            logs, temps = [], {}
+            for k, v in enumerate(self.speeds_m_min):
+                rng = np.random.default_rng([seed, int(round(d * 1e6)), int(round(v * 1e3))])
+                res = ft.simulate_drag(measured_load, v, rng)
+                logs.append(DragLog(f"d{d}_v{v}", res.log, self.line.surface, d * 1e3, v, 1))
+                temps[v] = (res.T_before_C, res.T_after_C)
+                # The adhesion term the run's sliding contact saw, at its own temperatures (truth).
+                moving = res.truth["stuck"].to_numpy() == 0
+                T = res.truth["temperature_C"].to_numpy()[moving]
+                self.truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
+                                                                          + world.log10_aT(T))))
+            positions, _ = surface_experiment(logs, grid)
+            x = model_load.x_station_m
+            for v in self.speeds_m_min:
+                sel = positions[np.isclose(positions["speed_m_min"], v)].sort_values("x_m")
+                measured = np.interp(x, sel["x_m"], sel["mu_experimental"], left=np.nan, right=np.nan)
+                T_before, T_after = temps[v]
+                lv = math.log10(v / 60.0) + float(self.spec.log10_aT(T_after))
+                table = ShiftTable(deltas, np.vstack([model_load.mu(x, lv + dd) for dd in deltas]))
+                records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
+                                           T_before, T_after))
+        return records
+
+    @property
+    def model(self) -> dict:
+        """The model's rubber for :func:`roadtex.diagnosis.micro.run_micro_diagnosis`."""
+        return {"estimator": "persson", "rubber_model": "true", "tg_C": self.spec.rubber_Tg_C,
+                "reference_temperature_C": self.spec.rubber_reference_C}

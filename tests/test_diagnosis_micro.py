@@ -1,0 +1,158 @@
+"""The micro diagnosis on synthetic drag runs whose estimate is known exactly at every shift.
+
+Each record's table is an analytic function of the master-curve shift, so a
+"measured" run made by :func:`roadtex.diagnosis.micro.predict` with a hidden
+extension state (a warm-up, a Tg, adhesion, a loss scale) plus correlated
+noise is what the diagnosis must explain. The bench's own runs are
+exercised by tests/test_diagnosis_micro_bench.py.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from roadtex.diagnosis import micro
+from roadtex.diagnosis.macro import report_json
+from roadtex.tables.diagnosis_tables import micro_table
+
+CFG = {"training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decades": [-3.0, 3.0],
+       "shift_step_decades": 0.25, "loss_scale_range": [0.05, 20.0], "master_shift_range_decades": [0.0, 0.0], "loss_slope_range": [-1.0, 1.0], "loss_slope_step": 0.05, "tg_range_C": [-70.0, -15.0], "tg_step_K": 2.5,
+       "warmup_length_range_mm": [2.0, 200.0],
+       "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
+                    "max_mu": 2.0},
+       "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10}}
+MODEL = {"estimator": "klueppel", "rubber_model": "prony", "tg_C": -40.0, "reference_temperature_C": 20.0}
+DELTAS = np.arange(-12, 13) * 0.25
+SPEEDS = (1.0, 2.0, 4.0, 6.0, 9.0, 12.0)
+
+
+def _records(deficit_K=0.0, seed=0):
+    """Two surfaces, two displacements, six speeds; 200 windows 1 mm apart."""
+    rng = np.random.default_rng(seed)
+    x = 0.1 + np.arange(200) * 1e-3
+    out = []
+    for s, surface in enumerate(("concrete", "paving")):
+        texture = 0.3 + 0.08 * np.sin(2 * np.pi * x / 0.023 + s) + 0.04 * rng.standard_normal(x.size)
+        for d in (2.0, 3.0):
+            level = texture * (1.1 - 0.1 * d)
+            for v in SPEEDS:
+                # mu rises, then saturates, with the reduced frequency v aT (a broad loss peak): the
+                # table of a run is the curve about its own feed.
+                u = DELTAS[:, None] + math.log10(v / 60.0) + 1.2
+                table = micro.ShiftTable(DELTAS, level[None, :] * (1.0 + 0.6 * np.tanh(0.8 * u)))
+                T_after = 20.0 + 1.5 * math.sqrt(v) * d / 2
+                out.append(micro.MicroRecord(surface, d, v, x, np.full(x.size, np.nan), table, T_after,
+                                             20.0 - deficit_K, T_after))
+    return out
+
+
+def _measured(records, state, noise=0.004, seed=1):
+    """The records with measurements made by the extended model in ``state`` plus AR(1) noise."""
+    rng = np.random.default_rng(seed)
+    cases = micro.micro_cases(records, CFG, MODEL)
+    for r, c in zip(records, cases):
+        e = np.zeros(r.x_m.size)
+        for i in range(1, e.size):
+            e[i] = 0.6 * e[i - 1] + noise * rng.standard_normal()
+        r.measured = micro.predict(c, {**micro.BASE_STATE, **state}) + e
+    return records
+
+
+def _diagnose(records):
+    return micro.run_micro_diagnosis(records, CFG, MODEL, z=2.33, min_gain_pct=0.2, max_causes=4)
+
+
+def test_null_claims_nothing():
+    report, frame = _diagnose(_measured(_records(deficit_K=8.0), {}))
+    assert report["accepted"] == []
+    assert report["error_after_pct"] == report["error_before_pct"]
+    np.testing.assert_array_equal(frame["mu_extended"], frame["mu_baseline"])
+
+
+def test_split_alternates_speeds():
+    cases = micro.micro_cases(_records(), CFG, MODEL)
+    assert sorted({c.meta["speed_m_min"] for c in cases if c.training}) == [1.0, 4.0, 9.0]
+    assert micro.training_speeds(SPEEDS, [2, 6]) == [2.0, 6.0]
+    with pytest.raises(ValueError, match="not speeds of the drag tests"):
+        micro.training_speeds(SPEEDS, [5])
+
+
+@pytest.mark.parametrize("length_mm", [15.0, 60.0])
+def test_cold_rubber_is_found_with_its_warmup_length(length_mm):
+    report, _ = _diagnose(_measured(_records(deficit_K=8.0), {"warmup_length_m": length_mm * 1e-3}))
+    first = report["accepted"][0]
+    assert first["name"] == "rubber_warmup"
+    assert first["params"]["warmup_length_mm"] == pytest.approx(length_mm, rel=0.25)
+    # Its gain lies at the start of the runs.
+    assert first["region_error_after_pct"] < first["region_error_before_pct"]
+    assert report["error_after_pct"] < report["error_before_pct"]
+
+
+def test_glass_transition_is_found():
+    report, _ = _diagnose(_measured(_records(), {"tg_C": -25.0}))
+    first = report["accepted"][0]
+    assert first["name"] == "flash_temperature"
+    assert first["params"]["tg_C"] == pytest.approx(-25.0, abs=0.25 * 15.0)
+
+
+def test_adhesion_is_found_and_positive():
+    state = {"adhesion_mu": 0.3, "adhesion_log10_peak_m_s": -3.0, "adhesion_width_decades": 1.5}
+    report, _ = _diagnose(_measured(_records(), state))
+    first = report["accepted"][0]
+    assert first["name"] == "adhesion"
+    # The mean adhesion term over the runs is what the data pin down; the peak trades with the amplitude.
+    cases = micro.micro_cases(_records(), CFG, MODEL)
+    true_mean = np.mean([np.mean(micro._parts(c, {**micro.BASE_STATE, **state})[1]) * 0.3 for c in cases
+                         if c.training])
+    assert first["params"]["mean_adhesion_mu"] == pytest.approx(true_mean, rel=0.25)
+
+
+def test_loss_miscalibration_is_the_baseline_refit():
+    report, _ = _diagnose(_measured(_records(), {"loss_scale": 0.6}))
+    first = report["accepted"][0]
+    assert first["name"] == "baseline_refit"
+    assert first["params"]["loss_scale"] == pytest.approx(0.6, rel=0.05)
+
+
+def test_two_effects_are_both_found():
+    state = {"warmup_length_m": 0.03, "loss_scale": 0.7}
+    report, frame = _diagnose(_measured(_records(deficit_K=8.0), state))
+    names = [v["name"] for v in report["accepted"]]
+    assert {"rubber_warmup", "baseline_refit"} <= set(names)
+    # The scale is fitted at a grid step of the master curve's position (0.25 decades), hence 10 %.
+    assert report["extension"]["loss_scale"] == pytest.approx(0.7, rel=0.1)
+    assert abs(report["extension"]["master_shift_decades"]) <= 0.25
+    held = frame[~frame["training"]]
+    assert np.nanmean(np.abs(held["mu_extended"] - held["mu_measured"])) < np.nanmean(
+        np.abs(held["mu_baseline"] - held["mu_measured"]))
+
+
+def test_unphysical_adhesion_is_rejected():
+    # The estimate is too high everywhere: only a negative "adhesion" would fit.
+    state = {"adhesion_mu": -0.3, "adhesion_log10_peak_m_s": -3.0, "adhesion_width_decades": 1.5}
+    report, _ = _diagnose(_measured(_records(), state))
+    rounds = [v for v in report["rounds"] if v["name"] == "adhesion"]
+    assert rounds and not rounds[0]["passed"]
+    assert "adhesion" not in [v["name"] for v in report["accepted"]]
+
+
+def test_shift_table_interpolates_in_log_mu_and_clamps():
+    t = micro.ShiftTable(np.array([-1.0, 0.0, 1.0]), np.array([[1.0, 0.0], [10.0, 1.0], [100.0, 2.0]]))
+    # Log-linear between positive nodes, linear where a node is zero (a flat window).
+    np.testing.assert_allclose(t(0.5), [math.sqrt(10.0) * 10.0, math.sqrt(2.0)])
+    np.testing.assert_allclose(t(-0.5), [math.sqrt(10.0), 0.5])
+    np.testing.assert_allclose(t(5.0), [100.0, 2.0])
+    assert t.clamped(5.0) and not t.clamped(0.3)
+    with pytest.raises(ValueError, match="increasing"):
+        micro.ShiftTable(np.array([0.0, 0.0]), np.zeros((2, 1)))
+
+
+def test_report_is_strict_json_and_tabulated():
+    report, _ = _diagnose(_measured(_records(deficit_K=8.0), {"warmup_length_m": 0.03}))
+    back = json.loads(report_json(report))
+    assert back["accepted"][0]["name"] == "rubber_warmup"
+    table = micro_table(back)
+    assert {"baseline_refit", "flash_temperature", "rubber_warmup", "adhesion"} <= set(table["candidate"])
+    assert table.loc[table["accepted"], "main_parameter"].iloc[0] == "warmup_length_mm"
