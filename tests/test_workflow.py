@@ -139,6 +139,11 @@ def test_micro_diagnosis_artefacts(generated):
             "mu_extended"} <= set(ext.columns) and len(ext) > 0
     table = pd.read_csv(r / "tables" / "diagnosis_micro.csv")
     assert table["accepted"].sum() == len(report["accepted"])
+    # the generated campaign scores its own diagnosis against the hidden effects
+    scored = pd.read_csv(r / "tables" / "diagnosis_validation.csv")
+    hidden = scored.dropna(subset=["effect"])
+    assert set(hidden["effect"]) == {"ramp_unevenness", "ramp_friction", "rubber_warmup"}
+    assert set(hidden["verdict"]) <= {"found", "missed"}
     for name, d in (("table6_concrete_displacement", 2), ("table8_paving_displacement", 3)):
         t = pd.read_csv(r / "tables" / f"{name}.csv")
         assert t[[f"disp{d}_diagnosed_pct", f"disp{d}_extended_pct"]].notna().all().all()

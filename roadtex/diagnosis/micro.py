@@ -14,18 +14,21 @@ by ``delta`` decades of frequency on a grid of ``delta``
 (:func:`shift_table`, :class:`ShiftTable`). The extended prediction of a case
 is::
 
-    mu(x) = s * mu_est(x; delta(x)) + a * exp(-((log10(v aT(x)) - p) / w)^2 / 2)
+    mu(x) = s * (v aT / v_ref)^n * R(x; lambda_min) * mu_est(x; delta(x))
+            + a * exp(-((log10(v aT(x)) - p) / w)^2 / 2)
 
-with ``delta(x) = log10 aT(T(x); Tg) - log10 aT(T_est; Tg_model)``. Its state
-(``s``, ``Tg``, the warm-up length, ``a``, ``p``) is carried in the case
+with ``delta(x) = log10 aT(T(x); Tg) - log10 aT(T_est; Tg_model)`` (plus an
+optional shift of the whole master curve) and ``R`` the sub-resolution
+ratio. Its state (``s``, ``n``, ``Tg``, the warm-up length, ``a``, ``p``,
+``lambda_min``) is carried in the case
 (:func:`predict`); each candidate fits its own part with the rest held:
 
 ========================== ============================================== ==========================
 candidate                  extension                                      parameter
 ========================== ============================================== ==========================
-``baseline_refit``         the rubber's loss scaled (mis-calibration of   ``loss_scale`` (closed form)
-                           the loop's damping: the estimate is linear in
-                           ``E''``)
+``baseline_refit``         the rubber's loss scaled and its log-log slope ``loss_scale`` (closed form),
+                           changed (mis-calibration of a loss taken from  ``loss_slope`` (grid)
+                           the loop's damping at 5-70 rad/s)
 ``flash_temperature``      WLF shift with a fitted glass transition: the  ``tg_C`` (grid + parabola)
                            error grows with the measured temperature
 ``rubber_warmup``          the rubber warms from the before frame's       ``warmup_length_mm``
@@ -85,10 +88,13 @@ class ShiftTable:
 
     def __post_init__(self):
         d = np.asarray(self.delta, dtype=np.float64)
+        mu = np.asarray(self.mu, dtype=np.float64)
         if d.ndim != 1 or d.size < 2 or not np.all(np.diff(d) > 0):
             raise ValueError("a shift table needs at least two increasing shifts")
-        if np.asarray(self.mu).shape[0] != d.size:
+        if mu.ndim != 2 or mu.shape[0] != d.size:
             raise ValueError("a shift table needs one row of mu per shift")
+        object.__setattr__(self, "delta", d)
+        object.__setattr__(self, "mu", mu)
 
     def __call__(self, delta) -> np.ndarray:
         """The estimate at a shift per position (linear in ``log mu`` between nodes; clamped to the table)."""
@@ -437,7 +443,13 @@ class FlashTemperature(_MicroCandidate):
 
 class RubberWarmup(_MicroCandidate):
     """Cold rubber: the tread warms from the before frame's temperature to the after frame's over
-    the first ``L`` of sliding (the thesis's first block), where the estimate used one temperature."""
+    the first ``L`` of sliding (the thesis's first block), where the estimate used one temperature.
+
+    One exponential carries both a cold start (decaying in sliding distance) and the flash rise
+    (growing with time, the after frame's share of ``T_after - T_before``): with a large flash
+    rise the fitted length mixes the two. The sliding distance counts from the first window
+    centre, the drag's start on a scan cut to the drag line (as the campaign layout has it).
+    """
 
     name = "rubber_warmup"
     signature = "residual at the start of every run, decaying with sliding distance, scaled by the frames' difference"
@@ -500,12 +512,16 @@ class Adhesion(_MicroCandidate):
         k = int(np.argmin([f[2] for f in fits]))
         a, se, _, mean_term = fits[k]
         return {"adhesion_mu": a, "adhesion_mu_se": se, "log10_peak_speed_m_s": float(self.grid[k]),
-                "width_decades": self.width, "mean_adhesion_mu": mean_term}
+                "width_decades": self.width, "mean_adhesion_mu": mean_term, "at_grid_edge": k in (0, self.grid.size - 1)}
 
     def check(self, cases, params):
         a = params["adhesion_mu"]
         if not 0 <= a <= self.max_mu:
             return f"unphysical: adhesion mu {a:.3g} outside [0, {self.max_mu:g}]"
+        if params["at_grid_edge"]:
+            # With the peak outside the data only the Gaussian's tail is fitted: an offset or a trend of any origin.
+            return (f"adhesion peak 10^{params['log10_peak_speed_m_s']:.3g} m/s at the edge of the searched range: "
+                    "not identified")
         return None
 
 
@@ -535,7 +551,15 @@ class FineTexture(_MicroCandidate):
 
 
 def micro_candidates(cfg: Mapping, fine: bool = True) -> tuple[list[Candidate], Candidate]:
-    """Named micro candidates and the baseline re-fit, from ``config["diagnosis"]["micro"]``."""
+    """Named micro candidates and the baseline re-fit, from ``config["diagnosis"]["micro"]``.
+
+    Raises ValueError when the baseline's master-curve shifts leave the shift table.
+    """
+    lo, hi = (float(v) for v in cfg["shift_range_decades"])
+    s_lo, s_hi = (float(v) for v in cfg["master_shift_range_decades"])
+    if not lo <= s_lo <= s_hi <= hi:
+        raise ValueError(f"diagnosis.micro.master_shift_range_decades {cfg['master_shift_range_decades']} must lie "
+                         f"inside shift_range_decades {cfg['shift_range_decades']}")
     adh = cfg["adhesion"]
     named = [FlashTemperature(cfg["tg_range_C"], cfg["tg_step_K"]),
              RubberWarmup(cfg["warmup_length_range_mm"]),

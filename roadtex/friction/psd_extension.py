@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 import numpy as np
 
@@ -53,7 +54,7 @@ class PsdExtension:
     def __post_init__(self):
         for name in ("lambda_min_m", "from_wavelength_m", "fit_decades"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
                 raise ValueError(f"PSD extension parameter {name} must be a positive number, got {v!r}")
         lo, hi = self.hurst_bounds
         if not 0 <= lo <= hi <= 1:

@@ -28,6 +28,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable
+from roadtex.diagnosis.micro_records import fine_nodes
+from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, surface_experiment
 from roadtex.friction.scan import DRAG_STEP_M
 from roadtex.site.instruments import force_table as ft
@@ -86,12 +88,33 @@ class MicroTrial:
             self._loads[key] = dataclasses.replace(self._surface, spec=shaping).loaded(d)
         return self._loads[key].with_run_spec(spec)
 
+    def _model_surface(self, resolved_m: float | None, extension: PsdExtension | None = None) -> ft.DragSurface:
+        """The true surface as a scanner resolving wavelengths down to ``resolved_m`` sees it (None: all),
+        its spectra optionally continued by ``extension`` (the diagnosis's sub-resolution candidate)."""
+        surf = self._surface
+        if resolved_m is None:
+            return surf
+        keep = surf.q_radpm <= 2.0 * math.pi / resolved_m
+        q, C = surf.q_radpm[keep], surf.C_m4[:, keep]
+        if extension is not None:
+            rows = [extension.extend(q, c)[:2] for c in C]
+            q, C = rows[0][0], np.vstack([r[1] for r in rows])
+        return dataclasses.replace(surf, q_radpm=q, C_m4=C)
+
     def world(self, effects: Sequence[Mapping]) -> ft.DragTestSpec:
         """The measured world's spec: the model's with the effects (``campaign.micro.effects`` entries)."""
         return dataclasses.replace(self.spec, **effect_values(list(effects)))
 
-    def records(self, effects: Sequence[Mapping], seed: int) -> list[MicroRecord]:
-        """Every run of the world with ``effects``, processed, against the model's table."""
+    def records(self, effects: Sequence[Mapping], seed: int, resolved_m: float | None = None,
+                fine_cfg: Mapping | None = None) -> list[MicroRecord]:
+        """Every run of the world with ``effects``, processed, against the model's table.
+
+        With ``resolved_m`` the model sees the texture only down to that
+        wavelength (a scanner's resolution: the hidden effect is the texture
+        below it) and, with ``fine_cfg`` (``diagnosis.micro``), the records
+        carry the sub-resolution candidate's table, continued from
+        ``from_steps * resolved_m / 2``.
+        """
         world = self.world(effects)
         self.truth_adhesion = {}
         grid = position_grid(self.line.x_start_m, self.line.x_end_m, DRAG_STEP_M)
@@ -100,7 +123,17 @@ class MicroTrial:
         for d in self.displacements_m:
             measured_load = self._loaded(world, d)
             # The model's table reaches colder rubber than any run (a warm-up candidate asks for it).
-            model_load = self._loaded(dataclasses.replace(self.spec, warmup_deficit_K=_TABLE_COLD_K), d)
+            cold = dataclasses.replace(self.spec, warmup_deficit_K=_TABLE_COLD_K)
+            if resolved_m is None:
+                model_load = self._loaded(cold, d)
+            else:
+                model_load = dataclasses.replace(self._model_surface(resolved_m), spec=cold).loaded(d)
+            fine_loads = []
+            if resolved_m is not None and fine_cfg is not None:
+                f = fine_cfg["fine_texture"]
+                for lg in fine_nodes(fine_cfg):
+                    ext = PsdExtension(10.0 ** lg, float(f["from_steps"]) * resolved_m / 2.0, float(f["fit_decades"]))
+                    fine_loads.append(dataclasses.replace(self._model_surface(resolved_m, ext), spec=cold).loaded(d))
             logs, temps = [], {}
             for k, v in enumerate(self.speeds_m_min):
                 rng = np.random.default_rng([seed, int(round(d * 1e6)), int(round(v * 1e3))])
@@ -120,8 +153,12 @@ class MicroTrial:
                 T_before, T_after = temps[v]
                 lv = math.log10(v / 60.0) + float(self.spec.log10_aT(T_after))
                 table = ShiftTable(deltas, np.vstack([model_load.mu(x, lv + dd) for dd in deltas]))
+                fine = None
+                if fine_loads:
+                    base = model_load.mu(x, lv)
+                    fine = ShiftTable(fine_nodes(fine_cfg), np.vstack([fl.mu(x, lv) / base for fl in fine_loads]))
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
-                                           T_before, T_after))
+                                           T_before, T_after, fine))
         return records
 
     @property

@@ -65,10 +65,11 @@ MICRO_NOTE = (
     "Cases are the drag runs (surface, displacement, speed), the run's mu in 1 mm bins against the "
     "estimate on the same positions; candidates are fitted on the training speeds and scored on the "
     "held-out ones (mean_gain_pct: mean over held-out runs of the Eq. 22 error before minus after, "
-    "gain_se_pct its standard error across them). The baseline re-fit scales the rubber's loss "
-    "(mis-calibration of the loop's damping); flash_temperature fits the WLF glass transition, "
+    "gain_se_pct its standard error across them). The baseline re-fit scales the rubber's loss and changes "
+    "its log-log slope (mis-calibration of a loss taken from the loop's damping); flash_temperature fits the WLF glass transition, "
     "rubber_warmup the sliding distance over which the tread warms from the before frame's temperature to "
-    "the after frame's, adhesion a Grosch-like term over the reduced speed. Candidates are evaluated "
+    "the after frame's, adhesion a Grosch-like term over the reduced speed, fine_texture the shortest "
+    "wavelength the window spectra are continued to below the laser's resolution. Candidates are evaluated "
     "exactly from each run's table of estimates at shifted master curves, not linearised. value_se is the "
     "least-squares standard error (from the curvature of the training sum of squares for grid fits), "
     "inflated for the residual's correlation along the run. Region errors are inside the first "
@@ -76,7 +77,7 @@ MICRO_NOTE = (
 )
 
 _MICRO_MAIN = {"baseline_refit": "loss_scale", "flash_temperature": "tg_C", "rubber_warmup": "warmup_length_mm",
-               "adhesion": "adhesion_mu"}
+               "adhesion": "adhesion_mu", "fine_texture": "lambda_min_mm"}
 
 
 def micro_table(report: Mapping) -> pd.DataFrame:

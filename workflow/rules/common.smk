@@ -644,18 +644,18 @@ def _micro_plan():
 
     if not FRICTION_SURFACES:
         return None, "no drag tests"
-    held = 0
-    for s, p in FRICTION_PLAN["surfaces"].items():
-        try:
-            train = training_speeds(p["speeds"], DIAG_MICRO["training_speeds_m_min"])
-        except ValueError as err:
-            raise WorkflowError(f"config {err}")
-        n_held = sum(
-            1
-            for v in p["speeds"]
-            if not any(abs(float(v) - t) <= 1e-9 * t for t in train)
-        )
-        held += n_held * len(p["displacements"])
+    # The split is over the pooled speeds of every surface, as the diagnosis makes it.
+    speeds = [float(v) for p in FRICTION_PLAN["surfaces"].values() for v in p["speeds"]]
+    try:
+        train = training_speeds(speeds, DIAG_MICRO["training_speeds_m_min"])
+    except ValueError as err:
+        raise WorkflowError(f"config {err}")
+    held = sum(
+        len(p["displacements"])
+        for p in FRICTION_PLAN["surfaces"].values()
+        for v in p["speeds"]
+        if not any(abs(float(v) - t) <= 1e-9 * t for t in train)
+    )
     if held < 2:
         return None, f"{held} held-out drag runs; diagnosis.micro needs at least 2"
     estimator = DIAG_MICRO["estimator"] or FRICTION["tables"]["estimator"]
@@ -698,6 +698,8 @@ def diagnosis_targets():
             "results/diagnosis/macro/extended/series.parquet",
             "results/figures/diagnosis/macro.png",
         ]
+    if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
+        out += ["results/tables/diagnosis_validation.csv"]
     if MICRO_PLAN is not None:
         out += [
             "results/diagnosis/micro.json",

@@ -124,3 +124,27 @@ if MICRO_PLAN is not None:
             max_causes=DIAGNOSIS["max_causes"],
         script:
             "../../scripts/diagnose_micro.py"
+
+
+if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
+
+    rule validate_diagnosis:
+        input:
+            effects=f"{CAMPAIGN_DIR}/truth/effects.yaml",
+            **(
+                {"macro": "results/diagnosis/macro.json"}
+                if MACRO_PLAN is not None
+                else {}
+            ),
+            **(
+                {"micro": "results/diagnosis/micro.json"}
+                if MICRO_PLAN is not None
+                else {}
+            ),
+        output:
+            csv="results/tables/diagnosis_validation.csv",
+            md="results/tables/diagnosis_validation.md",
+        log:
+            "results/logs/validate_diagnosis.log",
+        script:
+            "../../scripts/validate_diagnosis.py"

@@ -1168,8 +1168,8 @@ def simulate_drag(loaded: LoadedDrag, speed_m_min: float, rng: np.random.Generat
     cold = spec.cold(X - line.x_start_m)
     T = spec.ambient_C - cold
     lv_feed = math.log10(V)
-    # The table spans the slowest feed at the hottest contact to the fastest at ambient.
-    fastest = loaded.log10_v_red[-1] - float(spec.log10_aT(spec.ambient_C))
+    # The table spans the slowest feed at the hottest contact to the fastest at the coldest rubber.
+    fastest = loaded.log10_v_red[-1] - float(spec.log10_aT(spec.ambient_C - spec.warmup_deficit_K))
     slowest = loaded.log10_v_red[0] - float(spec.log10_aT(spec.ambient_C + spec.max_rise_K))
     if not slowest - 1e-9 <= lv_feed <= fastest + 1e-9:
         raise ValueError(f"a feed of {speed_m_min} m/min lies outside the friction table (speeds_m_min "

@@ -1,0 +1,116 @@
+"""Score the diagnosis against the generated campaign's hidden effects (validation only).
+
+On a generated campaign the measured world's effects are known
+(``truth/effects.yaml``): this module says, for each hidden effect, whether
+the diagnosis named it, with which parameter against the true one, and, for
+each named cause, whether anything was hidden behind it (a named cause with
+nothing hidden behind it is a *false claim*). Some differences between the
+virtual world and the pipeline's models are not configured effects but part
+of the world's construction (:data:`INHERENT`): the bench's friction truth is
+computed on a surface finer than the laser resolves, so texture below the
+scan's resolution is always there.
+
+Only the validation rule and tests call this; the diagnosis never reads truth.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import pandas as pd
+
+__all__ = ["COLUMNS", "INHERENT", "NAMING", "score_diagnosis"]
+
+#: Effect -> (stage, candidate name or a prefix ending in "[", true parameter key, found parameter key).
+NAMING = {
+    "ramp_unevenness": ("macro", "segment_profile[", "rms_mm", "rms_mm"),
+    "ramp_friction": ("macro", "surface_friction[", "mu", "mu"),
+    "wft_gain": ("macro", "sensor_gain", "gain", "gain"),
+    "wft_crosstalk": ("macro", "crosstalk[", "coefficient", "coefficient"),
+    "wft_lag": ("macro", "sensor_lag", "lag_s", "lag_s"),
+    "tyre_calibration": ("macro", "baseline_refit", "stiffness_factor", None),
+    "rubber_warmup": ("micro", "rubber_warmup", "length_mm", "warmup_length_mm"),
+    "rubber_tg": ("micro", "flash_temperature", "tg_C", "tg_C"),
+    "adhesion": ("micro", "adhesion", "mu", "adhesion_mu"),
+}
+#: Causes the virtual world always has, whatever its configured effects (see the module notes).
+INHERENT = {"fine_texture": "the bench's friction truth is computed on a surface finer than the laser resolves",
+            "rubber_warmup": "the tread heats along every run (flash heating) while the estimate takes the after "
+                             "frame's temperature throughout"}
+#: Columns of :func:`score_diagnosis`.
+COLUMNS = ("stage", "channel", "effect", "candidate", "verdict", "round", "true_value", "found_value", "note")
+
+
+def _matches(name: str, candidate: str) -> bool:
+    return name.startswith(candidate) if candidate.endswith("[") else name == candidate
+
+
+def _found(verdict: Mapping, key: str | None):
+    if key is None:
+        return None
+    for source in (verdict.get("physical") or {}, verdict.get("params") or {}):
+        if key in source and isinstance(source[key], (int, float)):
+            return float(source[key])
+    return None
+
+
+def _accepted(reports: Mapping[str, Mapping | None]) -> list[tuple[str, str, dict]]:
+    """``(stage, channel, verdict)`` of every accepted cause of the reports present."""
+    out = []
+    macro = reports.get("macro")
+    if macro:
+        for channel, res in macro["channels"].items():
+            out += [("macro", channel, v) for v in res["accepted"]]
+    micro = reports.get("micro")
+    if micro:
+        out += [("micro", "mu", v) for v in micro["accepted"]]
+    return out
+
+
+def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> pd.DataFrame:
+    """One row per hidden effect and per named cause (see the module notes).
+
+    Parameters
+    ----------
+    effects : mapping
+        ``truth/effects.yaml``: ``macro`` and ``micro`` lists of effect entries.
+    reports : mapping
+        ``"macro"`` and ``"micro"`` diagnosis reports (``None`` for a stage
+        that did not run: its effects are ``not diagnosed``).
+    """
+    accepted = _accepted(reports)
+    rows, explained = [], set()
+    for stage in ("macro", "micro"):
+        for e in effects.get(stage) or []:
+            name = e["name"]
+            if name not in NAMING:
+                rows.append({"stage": stage, "effect": name, "verdict": "no candidate",
+                             "note": "the diagnosis has no candidate for this effect"})
+                continue
+            _, candidate, true_key, found_key = NAMING[name]
+            if reports.get(stage) is None:
+                rows.append({"stage": stage, "effect": name, "candidate": candidate.rstrip("["),
+                             "verdict": "not diagnosed", "true_value": e.get(true_key)})
+                continue
+            hits = [(i, ch, v) for i, (st, ch, v) in enumerate(accepted) if st == stage and _matches(v["name"], candidate)]
+            if not hits:
+                rows.append({"stage": stage, "effect": name, "candidate": candidate.rstrip("["), "verdict": "missed",
+                             "true_value": e.get(true_key)})
+                continue
+            for i, ch, v in hits:
+                explained.add(i)
+                rows.append({"stage": stage, "channel": ch, "effect": name, "candidate": v["name"],
+                             "verdict": "found", "round": v["round"], "true_value": e.get(true_key),
+                             "found_value": _found(v, found_key)})
+    for i, (stage, ch, v) in enumerate(accepted):
+        if i in explained:
+            continue
+        if v["name"] == "baseline_refit":
+            verdict, note = "re-fit", "mis-calibration of the model's own parameters (not a named cause)"
+        elif v["name"] in INHERENT:
+            verdict, note = "inherent", INHERENT[v["name"]]
+        else:
+            verdict, note = "false claim", "nothing of this kind was hidden in the measured world"
+        rows.append({"stage": stage, "channel": ch, "candidate": v["name"], "verdict": verdict, "round": v["round"],
+                     "note": note})
+    return pd.DataFrame(rows, columns=list(COLUMNS))

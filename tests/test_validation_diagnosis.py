@@ -1,0 +1,37 @@
+"""Scoring the diagnosis against hidden effects (validation only)."""
+
+from roadtex.validation.diagnosis import score_diagnosis
+
+EFFECTS = {"macro": [{"name": "ramp_unevenness", "rms_mm": 1.5}, {"name": "ramp_friction", "mu": 0.5}],
+           "micro": [{"name": "rubber_warmup", "deficit_K": 8.0, "length_mm": 40}, {"name": "mystery"}]}
+
+
+def _verdict(name, round_=0, **params):
+    return {"name": name, "round": round_, "params": params, "physical": {}}
+
+
+def test_found_missed_false_claims_and_inherent_causes():
+    macro = {"channels": {"fz_N": {"accepted": [
+        {**_verdict("segment_profile[ramp_plate]"), "physical": {"rms_mm": 3.6}}]},
+        "fy_N": {"accepted": [_verdict("sensor_gain", gain=1.1)]}}}
+    micro = {"accepted": [_verdict("adhesion", adhesion_mu=0.2), _verdict("fine_texture", 1, lambda_min_mm=0.04),
+                          _verdict("baseline_refit", 2, loss_scale=0.9)]}
+    t = score_diagnosis(EFFECTS, {"macro": macro, "micro": micro}).set_index(["stage", "effect", "candidate"],
+                                                                           drop=False)
+    by = {(r.stage, r.effect if isinstance(r.effect, str) else None,
+           r.candidate if isinstance(r.candidate, str) else None): r for r in t.itertuples(index=False)}
+    found = by[("macro", "ramp_unevenness", "segment_profile[ramp_plate]")]
+    assert found.verdict == "found" and found.true_value == 1.5 and found.found_value == 3.6
+    assert by[("macro", "ramp_friction", "surface_friction")].verdict == "missed"
+    assert by[("micro", "rubber_warmup", "rubber_warmup")].verdict == "missed"
+    # a warm-up with no cold start hidden is the flash heating along the run: inherent, not false
+    assert by[("micro", "mystery", None)].verdict == "no candidate"
+    assert by[("macro", None, "sensor_gain")].verdict == "false claim"
+    assert by[("micro", None, "adhesion")].verdict == "false claim"
+    assert by[("micro", None, "fine_texture")].verdict == "inherent"
+    assert by[("micro", None, "baseline_refit")].verdict == "re-fit"
+
+
+def test_a_stage_that_did_not_run_diagnoses_nothing():
+    t = score_diagnosis(EFFECTS, {"macro": None, "micro": None})
+    assert set(t["verdict"]) == {"not diagnosed", "no candidate"}
