@@ -1,7 +1,7 @@
 """Hidden bench effects: drag tests on the virtual force table, the diagnosis must name what was hidden.
 
-A small paving bench (roadtex.site.micro_trials: two displacements, eight
-speeds, a 0.1 mm true surface) whose model is the world's own friction table
+A small paving bench (roadtex.site.micro_trials: the 200 mm strip over the
+joint, two displacements, eight speeds, a 0.1 mm true surface) whose model is the world's own friction table
 at the after frame's temperature, so the only difference is the hidden
 effect (and the flash heating along the run, which the model's single
 temperature leaves out). Strengths are drawn from a seeded generator within
@@ -32,6 +32,7 @@ NAMED = {"flash_temperature", "rubber_warmup", "adhesion", "fine_texture"}
 @pytest.fixture(scope="module")
 def trial():
     site = build_site(CFG["campaign"], CFG["seed"])
+    # The study's 200 mm strip over two setts and their joint: a warm-up needs the length to show.
     spec = ft.DragTestSpec(true_step_m=0.1e-3, scan_targets=ScanTargetsSpec())
     line = ft.drag_lines(site, spec)["paving"]
     return MicroTrial(site[line.section], line, spec, (2e-3, 3e-3), SPEEDS)

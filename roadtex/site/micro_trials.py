@@ -74,6 +74,8 @@ class MicroTrial:
     speeds_m_min: tuple
 
     def __post_init__(self):
+        # The friction tables span the trial's own feeds.
+        self.spec = dataclasses.replace(self.spec, speeds_m_min=tuple(float(v) for v in self.speeds_m_min))
         self._surface = ft.DragSurface.prepare(self.section, self.line, self.spec)
         self._loads: dict = {}
         #: ``(displacement_m, speed) -> mean adhesion term`` of the last :meth:`records` (truth, for tests).
