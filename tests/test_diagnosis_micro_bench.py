@@ -79,6 +79,8 @@ def test_cold_rubber_with_adhesion_are_both_found(trial):
     assert warm["region_error_after_pct"] < warm["region_error_before_pct"]
 
 
+# Slow; bench/diagnosis_micro_bench.py runs this kind of trial (ten seeds).
+@pytest.mark.slow
 def test_cold_rubber_alone_is_below_the_noise_floor_and_nothing_else_is_blamed(trial):
     # The thesis's cold first block, 8 K over 40 mm: hysteresis friction flat in v aT barely notices.
     report = _diagnose(trial, [{"name": "rubber_warmup", "deficit_K": 8.0, "length_mm": 40}], seed=4)
@@ -87,6 +89,8 @@ def test_cold_rubber_alone_is_below_the_noise_floor_and_nothing_else_is_blamed(t
     assert warm["mean_gain_pct"] < 1.0
 
 
+# Slow; bench/diagnosis_micro_bench.py runs this kind of trial (ten seeds).
+@pytest.mark.slow
 def test_a_tg_error_is_explained_as_the_rubber_or_the_flash_temperature(trial):
     report = _diagnose(trial, [{"name": "rubber_tg", "tg_C": -10.0}], seed=5)
     first = report["accepted"][0]

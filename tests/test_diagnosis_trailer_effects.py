@@ -70,6 +70,8 @@ def test_a_transducer_gain_is_found(site, tmp_path):
     assert rep["channels"]["fy_N"]["accepted"] == []
 
 
+# Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
 def test_a_stiffer_tyre_is_not_blamed_on_a_named_cause(site, tmp_path):
     """At 5 km/h over the block a 15-25 % stiffer tyre moves the held-out Fz error by a few hundredths
     of a point (Fz is mostly the static load): below the noise floor of the repeats. The diagnosis must
@@ -96,6 +98,8 @@ def test_a_transducer_leak_of_fz_into_fy_is_found(site, tmp_path):
     assert rep["channels"]["fz_N"]["accepted"] == []
 
 
+# Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
 def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):
     rep = _diagnose(site, _measured(site, [{"name": "ramp_unevenness", "rms_mm": 1.5, "min_wavelength_mm": 120,
                                             "max_wavelength_mm": 500},
@@ -104,6 +108,8 @@ def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):
     assert "segment_profile[ramp_plate]" in names and "sensor_gain" in names, names
 
 
+# Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
 def test_a_ramp_friction_change_is_below_what_free_rolling_runs_can_see(site, tmp_path):
     """The thesis blames the ramp plate's friction for the lateral force on the ramps. A free-rolling,
     straight-running towed tyre barely slides, so a friction change moves its forces by about 1 % of their
