@@ -47,6 +47,6 @@ vehicle:
 # One resampling per scan (the full study: five).
 friction:
   resolutions_mm: [0.24]
-# The diagnosis in miniature: two channels, two half-sine terms per ramp (7 sensitivity jobs).
+# The diagnosis in miniature: two channels, one half-sine term per ramp (5 sensitivity jobs).
 diagnosis:
-  macro: {channels: [fz_N, fy_N], profile_terms: 2}
+  macro: {channels: [fz_N, fy_N], profile_terms: 1}

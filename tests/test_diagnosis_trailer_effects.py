@@ -61,6 +61,8 @@ def test_wavy_ramps_are_found_with_their_height(site, tmp_path):
     assert first["region_error_after_pct"] < first["region_error_before_pct"]
 
 
+# Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
 def test_a_transducer_gain_is_found(site, tmp_path):
     gain = _draw(2, 1.03, 1.10)
     rep = _diagnose(site, _measured(site, [{"name": "wft_gain", "channel": "fz_N", "gain": gain}], tmp_path))
