@@ -1,0 +1,62 @@
+"""Bad input to the micro diagnosis's readers and configuration, and the PSD continuation against its closed form."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from roadtex.diagnosis.micro_records import _frame_temperatures, fine_nodes, shift_nodes
+from roadtex.errors import InputError
+from roadtex.friction.psd_extension import PsdExtension
+from roadtex.site.instruments.micro_campaign import effect_values
+
+
+def test_effect_values_convert_units_and_name_bad_entries():
+    out = effect_values([{"name": "rubber_warmup", "deficit_K": 8, "length_mm": 40}, {"name": "adhesion", "mu": 0.2}])
+    assert out == {"warmup_deficit_K": 8.0, "warmup_length_m": pytest.approx(0.04), "adhesion_mu": 0.2}
+    for bad, message in (([{"name": "glue"}], r"effects\[0\]: unknown effect 'glue'"),
+                         ([{"name": "adhesion"}], r"effects\[0\] \(adhesion\): parameter 'mu' is required"),
+                         ([{"name": "adhesion", "mu": 0.1, "tau": 1}], "unknown parameter 'tau'"),
+                         ([{"name": "adhesion", "mu": "lots"}], "mu must be a number"),
+                         ([{"name": "rubber_tg", "tg_C": -30}, {"name": "rubber_tg", "tg_C": -20}], "listed twice"),
+                         ({"name": "adhesion"}, "must be a list")):
+        with pytest.raises(ValueError, match=message):
+            effect_values(bad)
+
+
+def test_missing_frame_temperatures_name_the_file_and_field():
+    t = pd.DataFrame({"run": ["a", "b"], "T_before_C": [20.0, np.nan], "T_after_C": [22.0, 23.0]})
+    assert _frame_temperatures(t, ["a"], "temps.csv") == (20.0, 22.0)
+    with pytest.raises(InputError, match="temps.csv.*T_before_C"):
+        _frame_temperatures(t, ["b"], "temps.csv")
+    with pytest.raises(InputError, match="T_after_C"):
+        _frame_temperatures(t.drop(columns="T_after_C"), ["a"], "temps.csv")
+
+
+def test_table_nodes_refuse_bad_ranges():
+    np.testing.assert_allclose(shift_nodes({"shift_range_decades": [-0.5, 0.5], "shift_step_decades": 0.25}),
+                               [-0.5, -0.25, 0.0, 0.25, 0.5])
+    with pytest.raises(ValueError, match="must bracket 0"):
+        shift_nodes({"shift_range_decades": [0.5, 1.0], "shift_step_decades": 0.25})
+    with pytest.raises(ValueError, match="increasing positive"):
+        fine_nodes({"fine_texture": {"lambda_min_range_mm": [0.2, 0.01], "n_grid": 5}})
+
+
+def test_continuation_of_a_self_affine_spectrum_is_exact():
+    """On an exact power law C ~ q^(-2(1+H)) the fitted H is H and the continuation is the same law."""
+    H = 0.7
+    q = np.geomspace(1e2, 2 * math.pi / 0.4e-3, 60)
+    C = 1e-12 * (q / q[0]) ** (-2 * (1 + H))
+    ext = PsdExtension(lambda_min_m=0.02e-3, from_wavelength_m=0.48e-3)
+    assert ext.hurst(q, C) == pytest.approx(H, abs=1e-9)
+    q2, C2, H2 = ext.extend(q, C)
+    assert q2[-1] == pytest.approx(2 * math.pi / 0.02e-3) and np.all(np.diff(q2) > 0)
+    np.testing.assert_allclose(C2, 1e-12 * (q2 / q[0]) ** (-2 * (1 + H)), rtol=1e-9)
+    # A shortest wavelength above the trusted one only cuts the spectrum.
+    q3, _, _ = PsdExtension(lambda_min_m=1e-3, from_wavelength_m=0.48e-3).extend(q, C)
+    assert q3[-1] <= 2 * math.pi / 1e-3
+    for bad in (dict(lambda_min_m=0.0, from_wavelength_m=1e-3), dict(lambda_min_m=1e-5, from_wavelength_m=True),
+                dict(lambda_min_m=1e-5, from_wavelength_m=1e-3, hurst_bounds=(0.8, 0.2))):
+        with pytest.raises(ValueError, match="PSD extension"):
+            PsdExtension(**bad)
