@@ -335,6 +335,25 @@ def _grid_fit(cases: Sequence[Case], grid: np.ndarray, states_at, transform=None
     return out
 
 
+def _pooled_parts(cases: Sequence[Case], change: Mapping) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pooled over the cases at their state with ``change``: the measurement, the scaled hysteresis
+    estimate, the adhesion shape (per unit ``adhesion_mu``) and the state's ``adhesion_mu``, where all
+    are finite."""
+    m, base, shape, mu_a = [], [], [], []
+    for c in cases:
+        state = {**c.meta["state"], **change}
+        hysteresis, sh = _parts(c, state)
+        b = state["loss_scale"] * hysteresis
+        use = np.isfinite(c.measured) & np.isfinite(b) & np.isfinite(sh)
+        m.append(c.measured[use])
+        base.append(b[use])
+        shape.append(sh[use])
+        mu_a.append(np.full(int(use.sum()), state["adhesion_mu"]))
+    if not m or sum(x.size for x in m) < 3:
+        raise ValueError("too few samples to fit")
+    return tuple(np.concatenate(x) for x in (m, base, shape, mu_a))
+
+
 class _MicroCandidate(Candidate):
     """A candidate that edits the case's extension state; :meth:`update` carries it to later rounds."""
 
@@ -373,19 +392,9 @@ class LossScale(_MicroCandidate):
         self.slopes[np.isclose(self.slopes, 0.0)] = 0.0
 
     def _at(self, cases, shift, slope, ref):
-        m, p = [], []
-        for c in cases:
-            state = {**c.meta["state"], "master_shift_decades": float(shift), "loss_slope": float(slope),
-                     "log10_reference_speed_m_s": ref}
-            hysteresis, shape = _parts(c, state)
-            base = state["loss_scale"] * hysteresis
-            adh = state["adhesion_mu"] * shape
-            use = np.isfinite(c.measured) & np.isfinite(base) & np.isfinite(adh)
-            m.append((c.measured - adh)[use])
-            p.append(base[use])
-        if not m or sum(x.size for x in m) < 3:
-            raise ValueError("too few samples to fit")
-        m, p = np.concatenate(m), np.concatenate(p)
+        m, base, shape, mu_a = _pooled_parts(cases, {"master_shift_decades": float(shift), "loss_slope": float(slope),
+                                                     "log10_reference_speed_m_s": ref})
+        m, p = m - mu_a * shape, base
         g, se = _scale(m, p)
         r = m - g * p
         return g, se, float(r @ r)
@@ -492,15 +501,9 @@ class Adhesion(_MicroCandidate):
                 "adhesion_width_decades": params["width_decades"]}
 
     def _amplitude(self, cases, peak):
-        m, p = [], []
-        for c in cases:
-            state = {**c.meta["state"], "adhesion_log10_peak_m_s": float(peak), "adhesion_width_decades": self.width}
-            hysteresis, shape = _parts(c, state)
-            base = state["loss_scale"] * hysteresis
-            use = np.isfinite(c.measured) & np.isfinite(base) & np.isfinite(shape)
-            m.append((c.measured - base)[use])
-            p.append(shape[use])
-        m, p = np.concatenate(m), np.concatenate(p)
+        m, base, p, _ = _pooled_parts(cases, {"adhesion_log10_peak_m_s": float(peak),
+                                              "adhesion_width_decades": self.width})
+        m = m - base
         a, se = _scale(m, p)
         r = m - a * p
         return a, se, float(r @ r), float(np.mean(a * p))
