@@ -7,7 +7,8 @@ Usage (from the repository root)::
 Each case draws, from its own seed, one of: nothing (null), wavy ramps
 (``ramp_unevenness``, 0.8-2.5 mm rms), a transducer gain on Fz (3-10 %, either
 sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
-(15-40 %), a ramp-plate friction change (0.3-0.6), or wavy ramps with a gain. The measured world is the test config's
+(15-40 %), a ramp-plate friction change (0.3-0.6), wavy ramps with a gain, or a
+belt 2.5-4 times as stiff in bending (``tyre_enveloping``). The measured world is the test config's
 short block (roadtex/site/trials.py: the model is the block's true geometry,
 so a null case differs from the model by noise, track and start only), four
 repeats (two train, two judge). Per case the table records the truth, what the
@@ -38,16 +39,16 @@ from roadtex.site.trials import merged_config, trial_site
 
 REPO = Path(__file__).resolve().parents[1]
 KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibration", "ramp_friction",
-         "ramp_unevenness+wft_gain")
+         "ramp_unevenness+wft_gain", "tyre_enveloping")
 #: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
          "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
-         "ramp_friction": "surface_friction[ramp_plate]"}
+         "ramp_friction": "surface_friction[ramp_plate]", "tyre_enveloping": "tyre_enveloping"}
 #: The channel each effect shows on.
 CHANNEL = {"ramp_unevenness": "fz_N", "wft_gain": "fz_N", "wft_crosstalk": "fy_N", "tyre_calibration": "fz_N",
-           "ramp_friction": "fy_N"}
+           "ramp_friction": "fy_N", "tyre_enveloping": "fz_N"}
 DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": True,
-              "ramp_friction": False}
+              "ramp_friction": False, "tyre_enveloping": True}
 
 
 
@@ -77,6 +78,11 @@ def draw_case(k: int) -> dict:
         mu = float(rng.uniform(0.3, 0.6))
         effects.append({"name": "ramp_friction", "mu": mu})
         truth["ramp_friction"] = mu
+    if kind == "tyre_enveloping":
+        # Stiffer belts: at 5 km/h a softer one is under the repeats' noise (tests/test_diagnosis_trailer_effects.py).
+        f = float(rng.uniform(2.5, 4.0))
+        effects.append({"name": "tyre_enveloping", "bending_factor": f})
+        truth["tyre_enveloping"] = f
     return {"case": k, "kind": kind, "effects": effects, "truth": truth}
 
 
@@ -92,6 +98,8 @@ def _value(v):
         return p["mu"]
     if v["name"].startswith("crosstalk["):
         return p["coefficient"]
+    if v["name"] == "tyre_enveloping":
+        return p["factor"]
     return float("nan")
 
 
@@ -125,7 +133,7 @@ def score(case: dict, report: dict) -> dict:
     return row
 
 
-def main(n_cases: int = 56, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
+def main(n_cases: int = 64, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
     full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
@@ -162,5 +170,5 @@ def main(n_cases: int = 56, out: str = "results/tables/diagnosis_benchmark.csv")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 56,
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 64,
          sys.argv[2] if len(sys.argv) > 2 else "results/tables/diagnosis_benchmark.csv")

@@ -238,6 +238,8 @@ diagnosis:
     profile_terms: 8
     profile_probe_mm: 1.0
     profile_max_amplitude_mm: 20.0
+    enveloping_probe_factor: 2.0
+    enveloping_factor_range: [0.2, 5.0]
   micro:
     estimator: persson
     rubber_model: prony

@@ -47,6 +47,7 @@ vehicle:
 # One resampling per scan (the full study: five).
 friction:
   resolutions_mm: [0.24]
-# The diagnosis in miniature: two channels, one half-sine term per ramp (5 sensitivity jobs).
+# The diagnosis in miniature: two channels, one half-sine term per ramp, no enveloping candidate
+# (5 sensitivity jobs; the enveloping runs are exercised in-process by tests/test_diagnosis_trailer_effects.py).
 diagnosis:
-  macro: {channels: [fz_N, fy_N], profile_terms: 1}
+  macro: {channels: [fz_N, fy_N], profile_terms: 1, enveloping_probe_factor: null}

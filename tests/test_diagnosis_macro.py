@@ -296,3 +296,65 @@ def test_a_leak_of_fz_into_fy_is_found_with_its_coefficient():
     s = apply_sensor_gains(baseline[0], "left", {}, rep["sensor_crosstalk"])
     np.testing.assert_allclose(s["left_fy_N"], baseline[0]["left_fy_N"] + rep["sensor_crosstalk"]["fy_N"]["fz_N"]
                                * baseline[0]["left_fz_N"])
+
+
+# ----------------------------------------------------------------------------- enveloping
+
+def _enveloping_cases(t_true, noise, seed=3):
+    from roadtex.diagnosis.engine import Case
+
+    rng = np.random.default_rng(seed)
+    x = np.arange(0.0, 2.0, 1e-3)
+    up = 40 * np.sin(2 * np.pi * x / 0.11) * (x > 0.7)          # joints of the block, a stiffer belt
+    down = -25 * np.sin(2 * np.pi * x / 0.11 + 0.2) * (x > 0.7)  # a softer one: smaller, not the mirror image
+    p = 4000 + 300 * np.sin(2 * np.pi * x / 0.5)
+    a, b = 0.5 * (up - down), 0.5 * (up + down)
+    cases = []
+    for k in range(4):
+        m = p + t_true * a + t_true ** 2 * b + noise * rng.standard_normal(x.size)
+        cases.append(Case(f"r{k}", k < 2, 1e-3, m, p, meta={"sensitivities": {"env-up": up, "env-down": down}}))
+    return cases
+
+
+def test_enveloping_runs_and_candidate_follow_the_config():
+    cfg = {**CFG, "enveloping_probe_factor": 2.0, "enveloping_factor_range": [0.2, 5.0]}
+    runs = sensitivity_runs(cfg, SEGMENTS)
+    assert runs["env-up"] == {"tyre_factors": {"belt_bending_stiffness_N_m2": 2.0}}
+    assert runs["env-down"] == {"tyre_factors": {"belt_bending_stiffness_N_m2": 0.5}}
+    cands, _ = macro_candidates(cfg, SEGMENTS, channel="fz_N")
+    assert "tyre_enveloping" in [c.name for c in cands]
+    assert "env-up" not in sensitivity_runs(CFG, SEGMENTS)
+    assert "tyre_enveloping" not in [c.name for c in macro_candidates(CFG, SEGMENTS, channel="fz_N")[0]]
+
+
+@pytest.mark.parametrize("factor", [0.4, 1.6, 3.0])
+def test_enveloping_fit_recovers_the_factor_of_a_quadratic_response(factor):
+    """The sum of squares is a quartic in t = log(f) / log(probe): its exact minimiser, inside the nodes
+    (t in -1..1) and beyond them, with the Gauss-Newton standard error covering the spread of fits."""
+    from roadtex.diagnosis.macro import TyreEnveloping
+
+    cand = TyreEnveloping(2.0, [0.2, 5.0])
+    t_true = math.log(factor) / math.log(2.0)
+    exact = cand.fit(_enveloping_cases(t_true, 0.0))
+    assert exact["exponent"] == pytest.approx(t_true, abs=1e-9)
+    assert cand.factor(exact)[0] == pytest.approx(factor, rel=1e-9)
+    fits = [cand.fit(_enveloping_cases(t_true, 30.0, seed=s)) for s in range(12)]
+    spread = np.std([f["exponent"] for f in fits], ddof=1)
+    se = np.median([f["exponent_se"] for f in fits])
+    assert 0.4 < se / spread < 3.0, (se, spread)
+    case = _enveloping_cases(t_true, 0.0)[3]
+    assert np.allclose(cand.apply(case, exact), case.measured)
+    assert cand.check([], exact) is None
+
+
+def test_enveloping_fit_at_the_range_edge_is_rejected():
+    from roadtex.diagnosis.macro import TyreEnveloping
+
+    cand = TyreEnveloping(2.0, [0.5, 2.0])  # t in [-1, 1]
+    fit = cand.fit(_enveloping_cases(math.log(4.0) / math.log(2.0), 0.0))
+    assert fit["exponent"] == pytest.approx(1.0)
+    assert "edge" in cand.check([], fit)
+    with pytest.raises(ValueError, match="bracket 1"):
+        TyreEnveloping(2.0, [1.5, 3.0])
+    with pytest.raises(ValueError, match="other than 1"):
+        TyreEnveloping(1.0, [0.5, 2.0])

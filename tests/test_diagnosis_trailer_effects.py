@@ -100,6 +100,23 @@ def test_a_transducer_leak_of_fz_into_fy_is_found(site, tmp_path):
     assert rep["channels"]["fz_N"]["accepted"] == []
 
 
+def test_a_stiffer_belt_is_found_as_enveloping_with_its_factor(site, tmp_path):
+    """A belt 2.5-4 times as stiff in bending (bending length 26-41 % longer) at the same vertical stiffness
+    changes how the tyre rides the setts' joints: named first on Fz, its factor within 25 %, judged as it is
+    on Fy and not taken for a stiffness or damping re-fit. (A belt twice as stiff moves the held-out Fz error
+    by 0.198 points at 5 km/h, just under the 0.2 line; half as stiff, by 0.12 +- 0.09: the fit still finds
+    0.41 for 0.4, but the gain is under the noise floor.)"""
+    factor = _draw(6, 2.5, 4.0)
+    rep = _diagnose(site, _measured(site, [{"name": "tyre_enveloping", "bending_factor": factor}], tmp_path))
+    fz = rep["channels"]["fz_N"]
+    first = fz["accepted"][0]
+    assert first["name"] == "tyre_enveloping", [v["name"] for v in fz["accepted"]]
+    assert abs(first["physical"]["factor"] - factor) < 0.25 * factor, (first["physical"], factor)
+    assert fz["error_after_pct"] < fz["error_before_pct"]
+    assert rep["extension"]["tyre_factors"] == {"belt_bending_stiffness_N_m2": first["physical"]["factor"]}
+    assert all(v["name"] == "tyre_enveloping" for v in rep["channels"]["fy_N"]["accepted"])
+
+
 # Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).
 @pytest.mark.slow
 def test_wavy_ramps_and_a_gain_together_are_both_found(site, tmp_path):

@@ -17,10 +17,13 @@ candidate                  extension                                      sensit
 ``sensor_gain``            the transducer reads ``g`` times the load      none
 ``crosstalk[<source>]``    the transducer leaks ``k`` times another       none (the source's simulation)
                            channel's load into this one
+``tyre_enveloping``        the belt's bending stiffness scaled (the tyre  two, the stiffness times and
+                           envelops short-wave road differently at the    divided by the probe factor
+                           same vertical stiffness)
 ========================== ============================================== ===============================
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
-``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``. The fitted
+``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``. The fitted
 extension of every accepted physical cause is turned back into a
 :class:`~roadtex.vehicle.extension.ModelExtension` (:func:`extended_model`),
 which the workflow re-simulates: that run is the "extended" column of
@@ -39,14 +42,20 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from roadtex.diagnosis.engine import Case, Crosstalk, Fixed, Gain, LinearisedRefit, diagnose
+from roadtex.diagnosis.engine import (Candidate, Case, Crosstalk, Fixed, Gain, LinearisedRefit,
+                                      _correlation_inflation, diagnose)
 from roadtex.diagnosis.vehicle_cases import vehicle_case
+from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["LinearisedCause", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
+__all__ = ["LinearisedCause", "TyreEnveloping", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
            "sensitivity_runs"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
+#: The enveloping candidate's sensitivity runs: the belt's bending stiffness times and divided by the probe.
+ENVELOPING_RUNS = ("env-up", "env-down")
+#: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
+_SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping")
 
 
 def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
@@ -74,6 +83,10 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
+    probe = cfg.get("enveloping_probe_factor")
+    if probe is not None:
+        for name, f in zip(ENVELOPING_RUNS, (float(probe), 1.0 / float(probe))):
+            out[name] = {"tyre_factors": {ENVELOPING_PARAMETER: f}}
     return out
 
 
@@ -88,6 +101,91 @@ class LinearisedCause(LinearisedRefit):
                  bounds: Mapping[str, tuple[float, float]] | None = None):
         super().__init__(parameters, bounds)
         self.name, self.signature, self.region = name, signature, region
+
+
+class TyreEnveloping(Candidate):
+    """The tyre envelops short-wave road differently from the model: its belt's bending stiffness is
+    ``probe ** exponent`` times the model's, at the same calibrated vertical stiffness.
+
+    The response is not linear in the factor (a belt twice as stiff changes
+    the joints' force peaks by more than one half as stiff does, the other
+    way), but nearly quadratic in its logarithm: with the sensitivity runs at
+    ``probe`` and ``1 / probe`` (``env-up``, ``env-down``), the prediction at
+    ``t = log(factor) / log(probe)`` is ``p + t (S+ - S-) / 2 + t^2 (S+ + S-) / 2``,
+    exact at ``t = -1, 0, 1``. ``t`` is fitted by least squares (the sum of
+    squares is a quartic in ``t``: its minimum on the allowed range is a root
+    of a cubic or an end), its standard error from the Gauss-Newton slope
+    with the residual's correlation (:func:`~roadtex.diagnosis.engine._correlation_inflation`).
+    A fit at an end of the range is rejected: the data ask for more than a
+    credible enveloping change.
+    """
+
+    name = "tyre_enveloping"
+    signature = ("residual at the road's short waves (sett joints, ramp edges), repeatable, outside the span "
+                 "of the stiffness and damping re-fit")
+
+    def __init__(self, probe_factor: float, factor_range: Sequence[float]):
+        probe = float(probe_factor)
+        if not (math.isfinite(probe) and probe > 0 and probe != 1):
+            raise ValueError(f"enveloping_probe_factor must be a finite factor > 0 other than 1, got {probe_factor!r}")
+        lo, hi = (float(v) for v in factor_range)
+        if not 0 < lo < 1 < hi:
+            raise ValueError(f"enveloping_factor_range must bracket 1 with positive ends, got {factor_range!r}")
+        self.log_probe = math.log(probe)
+        self.t_range = tuple(sorted((math.log(lo) / self.log_probe, math.log(hi) / self.log_probe)))
+
+    def _basis(self, case):
+        try:
+            up, down = (np.asarray(case.meta["sensitivities"][n], dtype=np.float64) for n in ENVELOPING_RUNS)
+        except KeyError as err:
+            raise ValueError(f"case {case.case_id} has no enveloping sensitivity {err}") from err
+        return 0.5 * (up - down), 0.5 * (up + down)
+
+    def fit(self, cases):
+        r_all, a_all, b_all = [], [], []
+        for c in cases:
+            a, b = self._basis(c)
+            r = c.measured - c.predicted
+            use = np.isfinite(r) & np.isfinite(a) & np.isfinite(b)
+            r_all.append(r[use]), a_all.append(a[use]), b_all.append(b[use])
+        r, a, b = np.concatenate(r_all), np.concatenate(a_all), np.concatenate(b_all)
+        if r.size < 3 or not float(a @ a + b @ b) > 0:
+            raise ValueError("too few samples, or enveloping sensitivities that are identically zero")
+        ra, rb, aa, ab, bb = float(r @ a), float(r @ b), float(a @ a), float(a @ b), float(b @ b)
+
+        def sse_change(t):  # the sum of squares less sum r^2
+            return -2 * t * ra + t * t * (aa - 2 * rb) + 2 * t ** 3 * ab + t ** 4 * bb
+
+        lo, hi = self.t_range
+        # np.roots drops zero leading coefficients: a linear response gives one root.
+        roots = np.roots([4 * bb, 6 * ab, 2 * aa - 4 * rb, -2 * ra])
+        trial = [lo, hi] + [float(z.real) for z in np.atleast_1d(roots) if abs(z.imag) < 1e-9 and lo < z.real < hi]
+        t = min(trial, key=sse_change)
+        jac = a + 2 * t * b
+        resid = r - t * a - t * t * b
+        jj = float(jac @ jac)
+        var = (float(resid @ resid) / max(r.size - 1, 1) / jj * _correlation_inflation(resid, jac)
+               if jj > 0 else math.inf)
+        return {"exponent": float(t), "exponent_se": math.sqrt(var)}
+
+    def apply(self, case, params):
+        a, b = self._basis(case)
+        t = float(params["exponent"])
+        return case.predicted + t * a + t * t * b
+
+    def check(self, cases, params):
+        lo, hi = self.t_range
+        t = float(params["exponent"])
+        if not lo < t < hi or min(t - lo, hi - t) < 1e-6 * (hi - lo):
+            f = math.exp(t * self.log_probe)
+            return (f"unphysical: bending stiffness factor {f:.3g} at the edge of "
+                    f"[{math.exp(lo * self.log_probe):.3g}, {math.exp(hi * self.log_probe):.3g}]")
+        return None
+
+    def factor(self, params) -> tuple[float, float]:
+        """The bending-stiffness factor and its standard error."""
+        f = math.exp(float(params["exponent"]) * self.log_probe)
+        return f, abs(f * self.log_probe * float(params["exponent_se"]))
 
 
 def _bounds(value_range, probe: float, base: float = 1.0) -> tuple[float, float]:
@@ -130,6 +228,8 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
             cands.append(LinearisedCause(f"segment_profile[{surface}]", names,
                                          "residual confined to a modelled segment, broadband, repeatable", surface,
                                          bounds={n: (-a_max, a_max) for n in names}))
+    if all(n in runs for n in ENVELOPING_RUNS):
+        cands.append(TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]))
     return cands, baseline
 
 
@@ -185,6 +285,10 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
             length += seg_len
         out["coefficients_m"] = coeffs
         out["rms_mm"] = math.sqrt(mean_square / length) * 1e3 if length > 0 else float("nan")
+    elif name == "tyre_enveloping":
+        f, se = TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]).factor(p)
+        out = {"parameter": ENVELOPING_PARAMETER, "factor": f, "factor_se": se,
+               "bending_length_factor": f ** 0.25}
     elif name == "sensor_gain":
         out = {"gain": p["gain"], "gain_se": p["gain_se"]}
     elif name.startswith("crosstalk["):
@@ -249,11 +353,11 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         if channel != pc:
             note = f"fitted on {pc}"
             cands = [Fixed(c, from_profile[c.name], note) if c.name in from_profile else c for c in cands
-                     if not c.name.startswith("segment_profile[") or c.name in from_profile]
+                     if not c.name.startswith(_SHARED_PREFIXES) or c.name in from_profile]
             base.acceptable = False
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         if channel == pc:
-            from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith("segment_profile[")}
+            from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith(_SHARED_PREFIXES)}
         for v in res["rounds"]:
             v["physical"] = _physical(v, cfg, runs, usable) if v["params"] else {}
         # An accepted verdict is its round's verdict: the same physical parameters.
@@ -299,6 +403,8 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
             elif channel == cfg["profile_channel"]:
                 if name == "baseline_refit":
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
+                elif name == "tyre_enveloping":
+                    ext["tyre_factors"][phys["parameter"]] = phys["factor"]
                 elif name.startswith("segment_profile["):
                     ext["segment_harmonics"].update(phys["coefficients_m"])
             else:

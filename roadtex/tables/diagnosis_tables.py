@@ -17,7 +17,8 @@ MACRO_NOTE = (
     "the gain exceeds min_gain_pct and significance_z standard errors and beats the baseline re-fit of the "
     "tyre (mis-calibration); the best passing one is accepted and the search repeats. Region errors are "
     "inside the candidate's surface. main_parameter is the cause's physical parameter: tyre factors, a "
-    "friction coefficient, the rms height of the fitted ramp profile (mm) or a sensor gain; value_se is its "
+    "friction coefficient, the rms height of the fitted ramp profile (mm), a sensor gain, a cross-talk "
+    "coefficient or the belt's bending-stiffness factor (enveloping); value_se is its "
     "least-squares standard error inflated for the correlation of residual and regressor along the run "
     "(Bartlett). The after-errors are "
     "linearised (sensitivity runs); Table 4's extended columns re-simulate. The held-out repeats were not "
@@ -39,6 +40,10 @@ def _main(name: str, phys: Mapping) -> tuple[str, float | None, float | None]:
         return "rms_mm", phys["rms_mm"], None
     if name == "sensor_gain":
         return "gain", phys["gain"], phys["gain_se"]
+    if name.startswith("crosstalk["):
+        return "coefficient", phys["coefficient"], phys["coefficient_se"]
+    if name == "tyre_enveloping":
+        return f"{phys['parameter']} factor", phys["factor"], phys["factor_se"]
     return "", None, None
 
 

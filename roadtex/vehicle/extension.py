@@ -29,11 +29,14 @@ import numpy as np
 from roadtex.surface.grid import RoadGrid
 from roadtex.vehicle.tyre import TyreParams
 
-__all__ = ["MAX_HARMONIC_M", "ModelExtension", "harmonic_profile", "mu_sections"]
+__all__ = ["ENVELOPING_PARAMETER", "MAX_HARMONIC_M", "ModelExtension", "harmonic_profile", "mu_sections"]
 
 #: A sanity limit on one half-sine term (the diagnosis's own, configured limit is tighter:
 #: diagnosis.macro.profile_max_amplitude_mm, at most 50 mm in the schema).
 MAX_HARMONIC_M = 0.05
+#: The tyre parameter that sets how the belt envelops short-wave road at a calibrated vertical stiffness:
+#: the belt's bending stiffness (with the foundation it sets the bending length (4 EI / k_f)^(1/4)).
+ENVELOPING_PARAMETER = "belt_bending_stiffness_N_m2"
 
 
 def harmonic_profile(x_m, x_start_m: float, x_end_m: float, coefficients_m) -> np.ndarray:

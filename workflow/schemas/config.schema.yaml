@@ -655,6 +655,18 @@ properties:
           profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
           profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
           profile_max_amplitude_mm: {type: number, exclusiveMinimum: 0, maximum: 50, default: 20.0, description: "A fitted term taller than this is not a hand-made ramp's waviness: the profile candidate is then rejected."}
+          enveloping_probe_factor:
+            type: [number, "null"]
+            exclusiveMinimum: 1
+            default: 2.0
+            description: "The enveloping candidate's sensitivity runs scale the belt's bending stiffness by this factor and by its inverse (env-up, env-down); null: no enveloping candidate."
+          enveloping_factor_range:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.2, 5.0]
+            description: "A fitted bending-stiffness factor at an end of this range is not a credible enveloping change (the candidate is then rejected); it must bracket 1."
       micro:
         type: object
         additionalProperties: false

@@ -34,7 +34,7 @@ from roadtex.campaign.wft import WFT_CHANNELS
 from roadtex.site.instruments.wft import WftSensorSpec, record, write_wft_csv
 from roadtex.site.sections import TrailerBlock, build_site
 from roadtex.surface.grid import RoadGrid
-from roadtex.vehicle.extension import ModelExtension, mu_sections
+from roadtex.vehicle.extension import ENVELOPING_PARAMETER, ModelExtension, mu_sections
 from roadtex.vehicle.road_surface import DEFAULT_MU, RoadSurface
 from roadtex.vehicle.runs import SimulationSettings, simulate_trailer
 from roadtex.vehicle.trailer import WHEELS, TrailerParams
@@ -214,6 +214,18 @@ def _effect_tyre_calibration(world: MeasuredWorld, params: dict, rng: np.random.
     return {"factors": factors, **{k: getattr(world.tyre, k) for k in factors}}
 
 
+def _effect_tyre_enveloping(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The physical tyre envelops short-wave road differently: its belt is ``bending_factor`` times as
+    stiff in bending as the model's (the tyre's static vertical stiffness stays the calibrated one)."""
+    f = float(params["bending_factor"])
+    if not (math.isfinite(f) and 0.1 < f < 10.0):
+        raise ValueError(f"effect tyre_enveloping: bending_factor must lie in (0.1, 10), got {f!r}")
+    world.tyre = ModelExtension(tyre_factors={ENVELOPING_PARAMETER: f}).tyre(world.tyre)
+    # The bending length over which the belt spreads an obstacle goes with (EI / k_f)^(1/4).
+    return {"bending_factor": f, "bending_length_factor": f ** 0.25,
+            ENVELOPING_PARAMETER: getattr(world.tyre, ENVELOPING_PARAMETER)}
+
+
 def _ramp_ranges(world: MeasuredWorld, name: str) -> list[tuple[float, float]]:
     ramps = [(float(s.x_start_m), float(s.x_end_m)) for s in world.segments if s.surface == RAMP_SURFACE]
     if not ramps:
@@ -283,6 +295,7 @@ def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Gen
 
 EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect_wft_lag,
                                 "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration,
+                                "tyre_enveloping": _effect_tyre_enveloping,
                                 "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction}
 
 
