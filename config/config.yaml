@@ -238,6 +238,10 @@ diagnosis:
     profile_terms: 8
     profile_probe_mm: 1.0
     profile_max_amplitude_mm: 20.0
+    axle_mode_frequencies_Hz: [6.0, 7.6, 9.5, 12.0, 15.1, 19.0, 24.0, 30.2, 38.0, 48.0]
+    axle_mode_probe_masses_kg: [4.0, 12.0]
+    axle_mode_damping_ratio: 0.05
+    axle_mode_max_mass_kg: 15.0
     enveloping_probe_factor: 2.0
     enveloping_factor_range: [0.2, 5.0]
   micro:

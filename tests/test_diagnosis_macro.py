@@ -358,3 +358,66 @@ def test_enveloping_fit_at_the_range_edge_is_rejected():
         TyreEnveloping(2.0, [1.5, 3.0])
     with pytest.raises(ValueError, match="other than 1"):
         TyreEnveloping(1.0, [0.5, 2.0])
+
+
+# ----------------------------------------------------------------------------- axle mode
+
+def _mode_cases(f_true, m_true, freqs, masses, seed=5, noise=5.0):
+    """Responses of a 'mode' with a resonance at f, of amplitude quadratic in the mass."""
+    from roadtex.diagnosis.engine import Case
+    from roadtex.diagnosis.macro import mode_run
+
+    rng = np.random.default_rng(seed)
+    x = np.arange(0.0, 2.0, 1e-3)
+    t = x / 4.0
+
+    def response(f, m):
+        ring = np.sin(2 * np.pi * f * t) * np.exp(-((t % 0.1) * 8))
+        return (3.0 * m + 0.05 * m * m) * ring
+
+    p = 4000 + 300 * np.sin(2 * np.pi * x / 0.5)
+    sens = {mode_run(f, m): response(f, m) for f in freqs for m in masses}
+    return [Case(f"r{k}", k < 2, 1e-3, p + response(f_true, m_true) + noise * rng.standard_normal(x.size), p,
+                 meta={"sensitivities": sens}) for k in range(4)]
+
+
+def test_axle_mode_runs_are_named_and_the_fit_finds_frequency_and_mass():
+    from roadtex.diagnosis.macro import AxleMode
+
+    cfg = {**CFG, "axle_mode_frequencies_Hz": [8.0, 12.0, 18.0, 27.0], "axle_mode_probe_masses_kg": [4.0, 12.0],
+           "axle_mode_damping_ratio": 0.05, "axle_mode_max_mass_kg": 15.0}
+    runs = sensitivity_runs(cfg, SEGMENTS)
+    assert runs["mode-12Hz-4kg"] == {"axle_mode": {"frequency_Hz": 12.0, "mass_kg": 4.0, "damping_ratio": 0.05}}
+    assert sum(n.startswith("mode-") for n in runs) == 8
+    assert "axle_mode" in [c.name for c in macro_candidates(cfg, SEGMENTS, channel="fz_N")[0]]
+    cand = AxleMode([8.0, 12.0, 18.0, 27.0], [4.0, 12.0], 0.05, 15.0)
+    # At a node the quadratic response in the mass is exact: the mass comes back, the node wins.
+    fit = cand.fit(_mode_cases(12.0, 7.0, cand.frequencies, cand.masses))
+    assert cand.frequencies[int(fit["node"])] == 12.0
+    assert fit["mass_kg"] == pytest.approx(7.0, rel=0.01)
+    assert 8.0 < fit["frequency_Hz"] < 18.0 and cand.check([], fit) is None
+    phys = cand.physical(fit)
+    assert phys["node_frequency_Hz"] == 12.0 and phys["mass_kg_se"] > 0
+
+
+def test_axle_mode_at_the_grid_end_or_mass_limit_is_rejected():
+    from roadtex.diagnosis.macro import AxleMode
+
+    cand = AxleMode([8.0, 12.0, 18.0, 27.0], [4.0, 12.0], 0.05, 15.0)
+    fit = cand.fit(_mode_cases(8.0, 7.0, cand.frequencies, cand.masses))
+    assert "end of the grid" in cand.check([], fit)
+    heavy = cand.fit(_mode_cases(12.0, 40.0, cand.frequencies, cand.masses))
+    assert heavy["mass_kg"] == pytest.approx(15.0) and "limit" in cand.check([], heavy)
+    with pytest.raises(ValueError, match="two different masses"):
+        AxleMode([8.0, 12.0, 18.0], [4.0], 0.05, 15.0)
+    with pytest.raises(ValueError, match="at least three"):
+        AxleMode([8.0, 12.0], [4.0, 12.0], 0.05, 15.0)
+
+
+def test_axle_mode_extension_round_trips_and_validates():
+    ext = ModelExtension.from_dict({"axle_mode": {"frequency_Hz": 14.0, "mass_kg": 6.0, "damping_ratio": 0.05}})
+    assert not ext.empty and ext.as_dict()["axle_mode"]["mass_kg"] == 6.0
+    with pytest.raises(ValueError, match="axle_mode"):
+        ModelExtension.from_dict({"axle_mode": {"frequency_Hz": 14.0, "mass_kg": -1.0, "damping_ratio": 0.05}})
+    with pytest.raises(ValueError, match="axle_mode"):
+        ModelExtension.from_dict({"axle_mode": {"frequency_Hz": 14.0}})

@@ -31,6 +31,17 @@ def site():
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
 
 
+def _mode_site():
+    """The test block towed at 15 km/h with the study's axle-mode grid: at 5 km/h the joints barely
+    excite a mode of tens of hertz (a 12 Hz, 8 kg mode moves the held-out Fz error by 0.09 points)."""
+    study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    full = merged_config(study, yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
+    camp = copy.deepcopy(full["campaign"])
+    camp["wft"]["speed_kmh"] = 15.0
+    grid = {k: v for k, v in study["diagnosis"]["macro"].items() if k.startswith("axle_mode_")}
+    return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=grid)
+
+
 def _measured(site, effects, tmp_path):
     return site.measured(effects, tmp_path)
 
@@ -115,6 +126,20 @@ def test_a_stiffer_belt_is_found_as_enveloping_with_its_factor(site, tmp_path):
     assert fz["error_after_pct"] < fz["error_before_pct"]
     assert rep["extension"]["tyre_factors"] == {"belt_bending_stiffness_N_m2": first["physical"]["factor"]}
     assert all(v["name"] == "tyre_enveloping" for v in rep["channels"]["fy_N"]["accepted"])
+
+
+# Slow (its own site: 22 more trailer runs); bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
+def test_an_axle_mode_is_found_with_its_frequency(tmp_path):
+    site = _mode_site()
+    f, m = _draw(7, 9.0, 18.0), _draw(8, 5.0, 10.0)
+    rep = _diagnose(site, _measured(site, [{"name": "axle_mode", "frequency_Hz": f, "mass_kg": m}], tmp_path))
+    fz = rep["channels"]["fz_N"]
+    first = fz["accepted"][0]
+    assert first["name"] == "axle_mode", [v["name"] for v in fz["accepted"]]
+    assert abs(first["physical"]["frequency_Hz"] - f) < 0.25 * f, (first["physical"], f)
+    assert fz["error_after_pct"] < fz["error_before_pct"]
+    assert rep["extension"]["axle_mode"]["frequency_Hz"] == first["physical"]["frequency_Hz"]
 
 
 # Slow; bench/diagnosis_bench.py runs this kind of trial (eight seeds).

@@ -152,3 +152,32 @@ def test_a_wrench_goes_on_as_force_and_pure_couple():
         moment = sum(np.cross(p - centre, f) for f, p in calls)
         np.testing.assert_allclose(total, force, atol=1e-9)
         np.testing.assert_allclose(moment, torque, atol=1e-9)
+
+
+def test_an_axle_mode_keeps_the_static_loads_and_rings_at_the_coupled_frequency():
+    """The modal mass is part of the hub's mass: the wheels carry the same loads. Released from 2 mm off
+    its sag, it rings the hub at the coupled frequency of modal mass, hub + wheel, tyre and suspension
+    (body held: 700 kg barely moves at these frequencies; light dampers, which shift the peaks)."""
+    f_s, m_s = 25.0, 6.0
+    p = TrailerParams(**{**PARAMS, "damper_Ns_per_m": 300.0, "axle_mode_Hz": f_s, "axle_mode_mass_kg": m_s,
+                         "axle_mode_damping_ratio": 0.02})
+    dt = 2.5e-4
+    with Trailer(p, point_tyres(damping=200.0), K_T, 0.0, 0.8, {"left": 0.0, "right": 0.0}) as tr:
+        j = tr.mode_joint["left"]
+        sag = tr.pb.getJointState(tr.body, j, physicsClientId=tr.client)[0]
+        k_s = m_s * (2 * math.pi * f_s) ** 2
+        assert sag == pytest.approx(-m_s * GRAVITY_M_S2 / k_s, rel=1e-9)
+        tr.pb.resetJointState(tr.body, j, sag + 0.002, physicsClientId=tr.client)
+        run = tr.run(1.0, 1.5, dt)
+    assert run.stable, run.message
+    # Static: after the ringing has died out the tyre carries the wheel load of the trailer without a mode.
+    assert K_T * (0.387 - run.wheel_z_m["left"][-1]) == pytest.approx(TrailerParams(**PARAMS).wheel_load_N, rel=0.005)
+    z = run.wheel_z_m["left"][int(0.05 / dt):int(0.8 / dt)]
+    z = (z - z.mean()) * np.hanning(z.size)
+    spec = np.abs(np.fft.rfft(z, 16 * z.size))
+    f_peak = np.fft.rfftfreq(16 * z.size, dt)[np.argmax(spec)]
+    m_h = p.unsprung_mass_kg - m_s
+    k = np.array([[k_s, -k_s], [-k_s, k_s + K_T + p.spring_N_per_m]])
+    w2 = np.linalg.eigvals(np.linalg.solve(np.diag([m_s, m_h]), k))
+    freqs = np.sqrt(np.sort(w2.real)) / (2 * math.pi)
+    assert min(abs(f_peak - f) / f for f in freqs) < 0.015, (f_peak, freqs)

@@ -20,10 +20,13 @@ candidate                  extension                                      sensit
 ``tyre_enveloping``        the belt's bending stiffness scaled (the tyre  two, the stiffness times and
                            envelops short-wave road differently at the    divided by the probe factor
                            same vertical stiffness)
+``axle_mode``              a structural mode of the axle: a modal mass    two per frequency of a grid
+                           on a spring to each hub                        (two probe masses)
 ========================== ============================================== ===============================
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
-``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``. The fitted
+``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``,
+``mode-<f>Hz-<m>kg``. The fitted
 extension of every accepted physical cause is turned back into a
 :class:`~roadtex.vehicle.extension.ModelExtension` (:func:`extended_model`),
 which the workflow re-simulates: that run is the "extended" column of
@@ -48,14 +51,14 @@ from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["LinearisedCause", "TyreEnveloping", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
+__all__ = ["AxleMode", "LinearisedCause", "TyreEnveloping", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
            "sensitivity_runs"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
 #: The enveloping candidate's sensitivity runs: the belt's bending stiffness times and divided by the probe.
 ENVELOPING_RUNS = ("env-up", "env-down")
 #: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
-_SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping")
+_SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode")
 
 
 def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
@@ -83,11 +86,20 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
+    for f in cfg.get("axle_mode_frequencies_Hz") or []:
+        for m in cfg["axle_mode_probe_masses_kg"]:
+            out[mode_run(f, m)] = {"axle_mode": {"frequency_Hz": float(f), "mass_kg": float(m),
+                                                 "damping_ratio": float(cfg["axle_mode_damping_ratio"])}}
     probe = cfg.get("enveloping_probe_factor")
     if probe is not None:
         for name, f in zip(ENVELOPING_RUNS, (float(probe), 1.0 / float(probe))):
             out[name] = {"tyre_factors": {ENVELOPING_PARAMETER: f}}
     return out
+
+
+def mode_run(frequency_Hz: float, mass_kg: float) -> str:
+    """The name of an axle-mode sensitivity run: ``mode-<f>Hz-<m>kg``."""
+    return f"mode-{float(frequency_Hz):g}Hz-{float(mass_kg):g}kg"
 
 
 def _profile_segments(cfg, segments):
@@ -103,6 +115,41 @@ class LinearisedCause(LinearisedRefit):
         self.name, self.signature, self.region = name, signature, region
 
 
+def _quadratic_fit(cases, basis, lo: float, hi: float) -> tuple[float, float, float]:
+    """Least-squares ``t`` in ``[lo, hi]`` of ``measured - predicted = t a + t^2 b`` over ``cases``.
+
+    ``basis(case) -> (a, b)``. The sum of squares is a quartic in ``t``: its
+    minimum on the range is a root of a cubic or an end. Returns ``t``, its
+    standard error (the Gauss-Newton slope ``a + 2 t b``, inflated for the
+    residual's correlation, :func:`~roadtex.diagnosis.engine._correlation_inflation`)
+    and the sum of squares at ``t``.
+    """
+    r_all, a_all, b_all = [], [], []
+    for c in cases:
+        a, b = basis(c)
+        r = c.measured - c.predicted
+        use = np.isfinite(r) & np.isfinite(a) & np.isfinite(b)
+        r_all.append(r[use]), a_all.append(a[use]), b_all.append(b[use])
+    r, a, b = np.concatenate(r_all), np.concatenate(a_all), np.concatenate(b_all)
+    if r.size < 3 or not float(a @ a + b @ b) > 0:
+        raise ValueError("too few samples, or sensitivities that are identically zero")
+    ra, rb, aa, ab, bb = float(r @ a), float(r @ b), float(a @ a), float(a @ b), float(b @ b)
+
+    def sse_change(t):  # the sum of squares less sum r^2
+        return -2 * t * ra + t * t * (aa - 2 * rb) + 2 * t ** 3 * ab + t ** 4 * bb
+
+    # np.roots drops zero leading coefficients: a linear response gives one root.
+    roots = np.roots([4 * bb, 6 * ab, 2 * aa - 4 * rb, -2 * ra])
+    trial = [lo, hi] + [float(z.real) for z in np.atleast_1d(roots) if abs(z.imag) < 1e-9 and lo < z.real < hi]
+    t = min(trial, key=sse_change)
+    jac = a + 2 * t * b
+    resid = r - t * a - t * t * b
+    jj = float(jac @ jac)
+    var = (float(resid @ resid) / max(r.size - 1, 1) / jj * _correlation_inflation(resid, jac)
+           if jj > 0 else math.inf)
+    return float(t), math.sqrt(var), float(resid @ resid)
+
+
 class TyreEnveloping(Candidate):
     """The tyre envelops short-wave road differently from the model: its belt's bending stiffness is
     ``probe ** exponent`` times the model's, at the same calibrated vertical stiffness.
@@ -112,10 +159,7 @@ class TyreEnveloping(Candidate):
     way), but nearly quadratic in its logarithm: with the sensitivity runs at
     ``probe`` and ``1 / probe`` (``env-up``, ``env-down``), the prediction at
     ``t = log(factor) / log(probe)`` is ``p + t (S+ - S-) / 2 + t^2 (S+ + S-) / 2``,
-    exact at ``t = -1, 0, 1``. ``t`` is fitted by least squares (the sum of
-    squares is a quartic in ``t``: its minimum on the allowed range is a root
-    of a cubic or an end), its standard error from the Gauss-Newton slope
-    with the residual's correlation (:func:`~roadtex.diagnosis.engine._correlation_inflation`).
+    exact at ``t = -1, 0, 1``; ``t`` is fitted exactly (:func:`_quadratic_fit`).
     A fit at an end of the range is rejected: the data ask for more than a
     credible enveloping change.
     """
@@ -142,31 +186,8 @@ class TyreEnveloping(Candidate):
         return 0.5 * (up - down), 0.5 * (up + down)
 
     def fit(self, cases):
-        r_all, a_all, b_all = [], [], []
-        for c in cases:
-            a, b = self._basis(c)
-            r = c.measured - c.predicted
-            use = np.isfinite(r) & np.isfinite(a) & np.isfinite(b)
-            r_all.append(r[use]), a_all.append(a[use]), b_all.append(b[use])
-        r, a, b = np.concatenate(r_all), np.concatenate(a_all), np.concatenate(b_all)
-        if r.size < 3 or not float(a @ a + b @ b) > 0:
-            raise ValueError("too few samples, or enveloping sensitivities that are identically zero")
-        ra, rb, aa, ab, bb = float(r @ a), float(r @ b), float(a @ a), float(a @ b), float(b @ b)
-
-        def sse_change(t):  # the sum of squares less sum r^2
-            return -2 * t * ra + t * t * (aa - 2 * rb) + 2 * t ** 3 * ab + t ** 4 * bb
-
-        lo, hi = self.t_range
-        # np.roots drops zero leading coefficients: a linear response gives one root.
-        roots = np.roots([4 * bb, 6 * ab, 2 * aa - 4 * rb, -2 * ra])
-        trial = [lo, hi] + [float(z.real) for z in np.atleast_1d(roots) if abs(z.imag) < 1e-9 and lo < z.real < hi]
-        t = min(trial, key=sse_change)
-        jac = a + 2 * t * b
-        resid = r - t * a - t * t * b
-        jj = float(jac @ jac)
-        var = (float(resid @ resid) / max(r.size - 1, 1) / jj * _correlation_inflation(resid, jac)
-               if jj > 0 else math.inf)
-        return {"exponent": float(t), "exponent_se": math.sqrt(var)}
+        t, se, _ = _quadratic_fit(cases, self._basis, *self.t_range)
+        return {"exponent": t, "exponent_se": se}
 
     def apply(self, case, params):
         a, b = self._basis(case)
@@ -186,6 +207,89 @@ class TyreEnveloping(Candidate):
         """The bending-stiffness factor and its standard error."""
         f = math.exp(float(params["exponent"]) * self.log_probe)
         return f, abs(f * self.log_probe * float(params["exponent_se"]))
+
+
+class AxleMode(Candidate):
+    """A structural mode of the trailer's axle: a modal mass ``m`` on a spring to each hub, tuned to ``f``.
+
+    Sensitivity runs simulate the mode at every frequency of a grid
+    (``axle_mode_frequencies_Hz``) with two probe masses
+    (``axle_mode_probe_masses_kg``). The response is not linear in the mass:
+    near the wheel-hop frequency the modal mass and the hub share one
+    coupled motion, and its frequencies move with the mass, so at each node
+    the response at ``m`` is the parabola through zero and the two probes,
+    ``m`` fitted exactly (:func:`_quadratic_fit`, within ``(0, max_mass_kg]``),
+    and the node of least squares wins. Its frequency is refined by the
+    parabola through the sums of squares of it and its neighbours on log f
+    (reported; the prediction is the node's, and the extended model
+    re-simulates at the refined frequency). Rejected when the mass ends at a
+    limit of its range or the best node is an end of the grid (the mode, if
+    any, lies outside it).
+    """
+
+    name = "axle_mode"
+    signature = "residual ringing at one frequency after the joints and edges, repeatable, in every segment"
+
+    def __init__(self, frequencies_Hz: Sequence[float], probe_masses_kg: Sequence[float], damping_ratio: float,
+                 max_mass_kg: float):
+        self.frequencies = sorted(float(f) for f in frequencies_Hz)
+        if len(self.frequencies) < 3 or self.frequencies[0] <= 0:
+            raise ValueError(f"axle_mode_frequencies_Hz: at least three positive frequencies, got {frequencies_Hz!r}")
+        self.masses = tuple(sorted(float(m) for m in probe_masses_kg))
+        if len(self.masses) != 2 or not 0 < self.masses[0] < self.masses[1]:
+            raise ValueError(f"axle_mode_probe_masses_kg: two different masses > 0, got {probe_masses_kg!r}")
+        self.zeta, self.max_mass = float(damping_ratio), float(max_mass_kg)
+
+    def _basis(self, case, node: int):
+        m1, m2 = self.masses
+        try:
+            s1, s2 = (np.asarray(case.meta["sensitivities"][mode_run(self.frequencies[node], m)], dtype=np.float64)
+                      for m in self.masses)
+        except KeyError as err:
+            raise ValueError(f"case {case.case_id} has no axle-mode sensitivity {err}") from err
+        # S(m) = alpha m + beta m^2 through (0, 0), (m1, S1), (m2, S2).
+        d = m1 * m2 * (m2 - m1)
+        return (s1 * m2 ** 2 - s2 * m1 ** 2) / d, (s2 * m1 - s1 * m2) / d
+
+    def fit(self, cases):
+        fits = [_quadratic_fit(cases, lambda c, j=j: self._basis(c, j), 0.0, self.max_mass)
+                for j in range(len(self.frequencies))]
+        sse = np.array([f[2] for f in fits])
+        j = int(np.argmin(sse))
+        logf = np.log(self.frequencies)
+        f_ref = self.frequencies[j]
+        if 0 < j < len(fits) - 1:
+            # Vertex of the parabola through the three sums of squares on log f (kept within the neighbours).
+            x3 = logf[j - 1:j + 2] - logf[j]
+            c2, c1, _ = np.polyfit(x3, sse[j - 1:j + 2], 2)
+            if c2 > 0:
+                f_ref = float(np.exp(logf[j] + np.clip(-c1 / (2 * c2), x3[0], x3[2])))
+        return {"node": float(j), "mass_kg": fits[j][0], "mass_kg_se": fits[j][1], "frequency_Hz": f_ref}
+
+    def apply(self, case, params):
+        a, b = self._basis(case, int(params["node"]))
+        m = float(params["mass_kg"])
+        return case.predicted + m * a + m * m * b
+
+    def check(self, cases, params):
+        j, m = int(params["node"]), float(params["mass_kg"])
+        if j in (0, len(self.frequencies) - 1):
+            return (f"unphysical: the best frequency {self.frequencies[j]:g} Hz is an end of the grid "
+                    f"{self.frequencies[0]:g}-{self.frequencies[-1]:g} Hz")
+        if not 1e-6 * self.max_mass < m < (1 - 1e-6) * self.max_mass:
+            return f"unphysical: modal mass {m:.3g} kg at a limit of (0, {self.max_mass:g}]"
+        return None
+
+    def physical(self, params) -> dict:
+        return {"frequency_Hz": float(params["frequency_Hz"]),
+                "node_frequency_Hz": self.frequencies[int(params["node"])],
+                "mass_kg": float(params["mass_kg"]), "mass_kg_se": float(params["mass_kg_se"]),
+                "damping_ratio": self.zeta}
+
+
+def _axle_mode(cfg) -> AxleMode:
+    return AxleMode(cfg["axle_mode_frequencies_Hz"], cfg["axle_mode_probe_masses_kg"], cfg["axle_mode_damping_ratio"],
+                    cfg["axle_mode_max_mass_kg"])
 
 
 def _bounds(value_range, probe: float, base: float = 1.0) -> tuple[float, float]:
@@ -228,6 +332,8 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
             cands.append(LinearisedCause(f"segment_profile[{surface}]", names,
                                          "residual confined to a modelled segment, broadband, repeatable", surface,
                                          bounds={n: (-a_max, a_max) for n in names}))
+    if cfg.get("axle_mode_frequencies_Hz"):
+        cands.append(_axle_mode(cfg))
     if all(n in runs for n in ENVELOPING_RUNS):
         cands.append(TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]))
     return cands, baseline
@@ -289,6 +395,8 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
         f, se = TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]).factor(p)
         out = {"parameter": ENVELOPING_PARAMETER, "factor": f, "factor_se": se,
                "bending_length_factor": f ** 0.25}
+    elif name == "axle_mode":
+        out = _axle_mode(cfg).physical(p)
     elif name == "sensor_gain":
         out = {"gain": p["gain"], "gain_se": p["gain_se"]}
     elif name.startswith("crosstalk["):
@@ -382,7 +490,7 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted verdict is marked ``used_in_extension`` (a profile or re-fit
     accepted on another channel is evidence, not part of the model).
     """
-    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}}
+    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "axle_mode": {}}
     gains, best_mu, crosstalk = {}, {}, {}
     for channel, res in channels.items():
         for v in res["accepted"]:
@@ -405,6 +513,9 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
                 elif name == "tyre_enveloping":
                     ext["tyre_factors"][phys["parameter"]] = phys["factor"]
+                elif name == "axle_mode":
+                    ext["axle_mode"] = {"frequency_Hz": phys["frequency_Hz"], "mass_kg": phys["mass_kg"],
+                                        "damping_ratio": phys["damping_ratio"]}
                 elif name.startswith("segment_profile["):
                     ext["segment_harmonics"].update(phys["coefficients_m"])
             else:

@@ -35,9 +35,11 @@ __all__ = ["TRIAL_OVERRIDES", "TrialSite", "merged_config", "trial_macro_config"
 #: What a trial changes in the study's ``diagnosis.macro``: the two channels the effects act on, a
 #: ramp of the short block takes four half-sine terms (107 mm at 213 mm), the tyre re-fit on the
 #: stiffness (the effect the trials hide), the enveloping candidate on (the test study's config turns it
-#: off to save two sensitivity jobs; the trials hide enveloping).
+#: off to save two sensitivity jobs; the trials hide enveloping). The axle-mode grid (20 runs) only where a
+#: trial asks for it (``macro`` of :func:`trial_site`).
 TRIAL_OVERRIDES = {"channels": ["fz_N", "fy_N"], "profile_terms": 4,
-                   "tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "enveloping_probe_factor": 2.0}
+                   "tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "enveloping_probe_factor": 2.0,
+                   "axle_mode_frequencies_Hz": []}
 
 
 def merged_config(base: dict, *overrides: dict) -> dict:
@@ -50,9 +52,9 @@ def merged_config(base: dict, *overrides: dict) -> dict:
     return out
 
 
-def trial_macro_config(macro: dict) -> dict:
-    """The study's ``diagnosis.macro`` with :data:`TRIAL_OVERRIDES`."""
-    return {**copy.deepcopy(macro), **copy.deepcopy(TRIAL_OVERRIDES)}
+def trial_macro_config(macro: dict, overrides: dict | None = None) -> dict:
+    """The study's ``diagnosis.macro`` with :data:`TRIAL_OVERRIDES`, then ``overrides``."""
+    return {**copy.deepcopy(macro), **copy.deepcopy(TRIAL_OVERRIDES), **copy.deepcopy(overrides or {})}
 
 
 @dataclasses.dataclass
@@ -101,9 +103,10 @@ class TrialSite:
 
 
 def trial_site(campaign: dict, vehicle: dict, diagnosis: dict, seed: int, repeats: int = 4,
-               tyre_resolution: str = "standard") -> TrialSite:
+               tyre_resolution: str = "standard", macro: dict | None = None) -> TrialSite:
     """A trial site from a campaign, vehicle and diagnosis config (``config["campaign"]``,
-    ``config["vehicle"]``, ``config["diagnosis"]``; its ``macro`` through :func:`trial_macro_config`).
+    ``config["vehicle"]``, ``config["diagnosis"]``; its ``macro`` through :func:`trial_macro_config`,
+    with ``macro`` on top).
 
     The measured world records at 4 kHz with the model's tyre resolution; the
     model runs over the block's true 1 mm grid (no measurement error) and
@@ -127,7 +130,7 @@ def trial_site(campaign: dict, vehicle: dict, diagnosis: dict, seed: int, repeat
                                extension=ModelExtension.from_dict(ext))
 
     baseline = simulate()
-    macro = trial_macro_config(diagnosis["macro"])
+    macro = trial_macro_config(diagnosis["macro"], macro)
     sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(macro, segments).items()}
     criteria = {k: diagnosis[k] for k in ("significance_z", "min_gain_pct", "max_causes")}
     return TrialSite(camp, veh, macro, segments, baseline, sens, int(repeats), criteria)

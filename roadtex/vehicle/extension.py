@@ -11,7 +11,10 @@ A :class:`ModelExtension` is a small, serialisable change of one run's model
   series ``dz(x) = sum_k a_k sin(k pi u)``, ``u = (x - x_start) / (x_end -
   x_start)``, the same across the road's width; each term vanishes at both
   ends, so the segment still meets its neighbours (a ramp that is not the
-  plane the ramp model made of it).
+  plane the ramp model made of it);
+- ``axle_mode``: a structural mode of the trailer's axle at each hub
+  (``frequency_Hz``, ``mass_kg``, ``damping_ratio``; the trailer's
+  ``axle_mode_*`` parameters, :class:`roadtex.vehicle.trailer.TrailerParams`).
 
 The same object describes a sensitivity run (one term perturbed by a known
 amount) and the extended model the diagnosis fits (all terms at their
@@ -84,11 +87,14 @@ class ModelExtension:
         Surface label -> friction coefficient (others keep the default).
     segment_harmonics : dict
         Segment name -> half-sine coefficients, m.
+    axle_mode : dict
+        ``frequency_Hz``, ``mass_kg`` and ``damping_ratio`` of an axle mode, or empty.
     """
 
     tyre_factors: dict = dataclasses.field(default_factory=dict)
     surface_mu: dict = dataclasses.field(default_factory=dict)
     segment_harmonics: dict = dataclasses.field(default_factory=dict)
+    axle_mode: dict = dataclasses.field(default_factory=dict)
 
     @classmethod
     def from_dict(cls, d: Mapping | None, where: str = "extension") -> ModelExtension:
@@ -96,13 +102,20 @@ class ModelExtension:
         unknown = set(d) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise ValueError(f"{where}: unknown keys {sorted(unknown)}; expected tyre_factors, surface_mu, "
-                             "segment_harmonics")
+                             "segment_harmonics, axle_mode")
         harmonics = d.get("segment_harmonics") or {}
         for seg, a in harmonics.items():
             if not isinstance(a, (list, tuple)) or not all(isinstance(v, (int, float)) for v in a):
                 raise ValueError(f"{where}.segment_harmonics.{seg}: expected a list of numbers (m), got {a!r}")
+        mode = dict(d.get("axle_mode") or {})
+        if mode:
+            keys = {"frequency_Hz", "mass_kg", "damping_ratio"}
+            if set(mode) != keys or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+                                            for v in mode.values()):
+                raise ValueError(f"{where}.axle_mode: expected {sorted(keys)}, each a finite number > 0, got {mode!r}")
+            mode = {k: float(v) for k, v in mode.items()}
         ext = cls(dict(d.get("tyre_factors") or {}), dict(d.get("surface_mu") or {}),
-                  {k: [float(v) for v in a] for k, a in harmonics.items()})
+                  {k: [float(v) for v in a] for k, a in harmonics.items()}, mode)
         tyre_fields = {f.name for f in dataclasses.fields(TyreParams)}
         for name, f in ext.tyre_factors.items():
             if name not in tyre_fields:
@@ -123,10 +136,18 @@ class ModelExtension:
 
     @property
     def empty(self) -> bool:
-        return not (self.tyre_factors or self.surface_mu or self.segment_harmonics)
+        return not (self.tyre_factors or self.surface_mu or self.segment_harmonics or self.axle_mode)
 
     def tyre(self, params: TyreParams) -> TyreParams:
         return dataclasses.replace(params, **{k: getattr(params, k) * float(f) for k, f in self.tyre_factors.items()})
+
+    def trailer(self, params):
+        """The trailer's parameters with the axle mode, if any (a :class:`TrailerParams`)."""
+        if not self.axle_mode:
+            return params
+        m = self.axle_mode
+        return dataclasses.replace(params, axle_mode_Hz=m["frequency_Hz"], axle_mode_mass_kg=m["mass_kg"],
+                                   axle_mode_damping_ratio=m["damping_ratio"])
 
     def grid(self, grid: RoadGrid, segments: list[dict]) -> RoadGrid:
         """The grid with the segments' height changes added (all across its width)."""

@@ -73,13 +73,15 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
     settings = SimulationSettings.from_config(cfg["simulation"])
     ext = extension or ModelExtension()
     tyre = ext.tyre(TyreParams.from_config({**cfg.get("tyre", {}), "resolution": tyre_resolution}))
-    trailer = TrailerParams.from_config(cfg["trailer"])
+    trailer = ext.trailer(TrailerParams.from_config(cfg["trailer"]))
     length = section_length_m(segments)
     if vehicle == "quarter_car":
         rc = cfg["quarter_car_run"]
         y = _track_y(grid, rc["track_y_m"])
         if ext.surface_mu:
             raise ValueError("a quarter-car run has one friction coefficient: surface_mu does not apply")
+        if ext.axle_mode:
+            raise ValueError("the quarter car has no axle: axle_mode applies to the trailer")
         series, meta = simulate_quarter_car(ext.grid(grid, segments), trailer.quarter_car(), tyre, speed_kmh, settings,
                                             float(rc["start_x_m"]), length - float(rc["end_margin_m"]), y,
                                             progress=progress)

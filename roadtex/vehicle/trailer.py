@@ -5,7 +5,9 @@ Bodies and joints::
     tow:      fixed base --prismatic x--> tow carrier (velocity motor at the towing speed)
     trailer:  free base = body (mass, inertia at its centre of gravity)
                  --prismatic z--> left hub  --revolute y--> left wheel
+                                            [--prismatic z--> left axle-mode mass]
                  --prismatic z--> right hub --revolute y--> right wheel
+                                            [--prismatic z--> right axle-mode mass]
     hitch:    a point-to-point (spherical) constraint between the carrier and the body
 
 The trailer body is free in all six directions; the hitch carries it at the
@@ -100,6 +102,14 @@ class TrailerParams:
         spinning part (rim and tyre) and its spin inertia.
     spring_N_per_m, damper_Ns_per_m : float
         Per wheel, linear, at the wheel.
+    axle_mode_Hz, axle_mode_mass_kg, axle_mode_damping_ratio : float
+        A structural mode of the axle at each hub (optional; 0 Hz: none): a
+        modal mass, part of the hub's own mass, on a spring and damper to the
+        hub tuned to ``axle_mode_Hz`` with ``axle_mode_damping_ratio`` of
+        critical (an axle beam or hub carrier bending at tens of hertz). The
+        static loads are unchanged; the wheel forces see the mode where the
+        road excites it. Not part of the study's trailer config: the measured
+        world's effect and the diagnosis's extension set it.
     """
 
     body_mass_kg: float
@@ -114,6 +124,9 @@ class TrailerParams:
     wheel_spin_inertia_kg_m2: float
     spring_N_per_m: float
     damper_Ns_per_m: float
+    axle_mode_Hz: float = 0.0
+    axle_mode_mass_kg: float = 0.0
+    axle_mode_damping_ratio: float = 0.05
 
     def __post_init__(self):
         inertia = tuple(float(v) for v in self.body_inertia_kg_m2)
@@ -124,24 +137,34 @@ class TrailerParams:
             if f.name == "body_inertia_kg_m2":
                 continue
             v = getattr(self, f.name)
-            if not math.isfinite(v) or v < 0 or (v == 0 and f.name not in ("damper_Ns_per_m", "cg_ahead_of_axle_m")):
+            if not math.isfinite(v) or v < 0 or (v == 0 and f.name not in ("damper_Ns_per_m", "cg_ahead_of_axle_m")
+                                                   and not f.name.startswith("axle_mode_")):
                 raise ValueError(f"trailer parameter {f.name} must be positive, got {v}")
         if self.wheel_mass_kg >= self.unsprung_mass_kg:
             raise ValueError("trailer parameter wheel_mass_kg is part of unsprung_mass_kg and must be smaller")
+        if self.has_axle_mode and not 0 < self.axle_mode_mass_kg < self.unsprung_mass_kg - self.wheel_mass_kg:
+            raise ValueError("trailer parameter axle_mode_mass_kg must be > 0 and part of the hub's mass "
+                             f"(unsprung_mass_kg - wheel_mass_kg = {self.unsprung_mass_kg - self.wheel_mass_kg:g} kg), "
+                             f"got {self.axle_mode_mass_kg}")
         if not self.cg_ahead_of_axle_m < self.hitch_ahead_of_axle_m:
             raise ValueError("trailer parameter cg_ahead_of_axle_m must be smaller than hitch_ahead_of_axle_m "
                              "(the centre of gravity lies between axle and hitch)")
 
+    @property
+    def has_axle_mode(self) -> bool:
+        return self.axle_mode_Hz > 0
+
     @classmethod
     def from_config(cls, cfg: dict) -> "TrailerParams":
         names = [f.name for f in dataclasses.fields(cls)]
-        missing = [n for n in names if n not in cfg]
+        optional = {f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+        missing = [n for n in names if n not in cfg and n not in optional]
         if missing:
             raise ValueError(f"trailer config lacks {missing}")
         unknown = [k for k in cfg if k not in names]
         if unknown:
             raise ValueError(f"unknown trailer parameter {unknown[0]!r}; expected {names}")
-        return cls(**{n: (tuple(cfg[n]) if n == "body_inertia_kg_m2" else float(cfg[n])) for n in names})
+        return cls(**{n: (tuple(cfg[n]) if n == "body_inertia_kg_m2" else float(cfg[n])) for n in names if n in cfg})
 
     @property
     def hitch_load_N(self) -> float:
@@ -249,23 +272,49 @@ class Trailer:
         z_design = 0.5 * (hub_rel["left"][2] + hub_rel["right"][2])
         self._hub_design = {w: np.array([hub_rel[w][0], hub_rel[w][1], z_design]) for w in WHEELS}
         hub_mass = p.unsprung_mass_kg - p.wheel_mass_kg
+        # Links in depth-first order (pybullet numbers them so): per side the hub on its vertical joint,
+        # the wheel spinning on it and, with an axle mode, the modal mass on its own vertical joint from
+        # the hub, which leaves the hub's mass (the unsprung mass is unchanged).
+        m_s = p.axle_mode_mass_kg if p.has_axle_mode else 0.0
+        masses, positions, parents, axes, types = [], [], [], [], []
+        self.hub_joint, self.wheel_link, self.mode_joint = {}, {}, {}
+        for w in WHEELS:
+            hub = len(masses)
+            self.hub_joint[w], self.wheel_link[w] = hub, hub + 1
+            masses += [hub_mass - m_s, p.wheel_mass_kg]
+            positions += [self._hub_design[w].tolist(), [0, 0, 0]]
+            parents += [0, hub + 1]
+            axes += [[0, 0, 1], [0, 1, 0]]
+            types += [pb.JOINT_PRISMATIC, pb.JOINT_REVOLUTE]
+            if m_s:
+                self.mode_joint[w] = len(masses)
+                masses.append(m_s)
+                positions.append([0, 0, 0])
+                parents.append(hub + 1)
+                axes.append([0, 0, 1])
+                types.append(pb.JOINT_PRISMATIC)
+        n_links = len(masses)
         self.body = pb.createMultiBody(
             baseMass=p.body_mass_kg, basePosition=cg.tolist(), baseOrientation=[0, 0, 0, 1],
             baseCollisionShapeIndex=-1, baseVisualShapeIndex=-1,
-            linkMasses=[hub_mass, p.wheel_mass_kg, hub_mass, p.wheel_mass_kg],
-            linkCollisionShapeIndices=[-1] * 4, linkVisualShapeIndices=[-1] * 4,
-            linkPositions=[self._hub_design["left"].tolist(), [0, 0, 0], self._hub_design["right"].tolist(), [0, 0, 0]],
-            linkOrientations=[[0, 0, 0, 1]] * 4,
-            linkInertialFramePositions=[[0, 0, 0]] * 4, linkInertialFrameOrientations=[[0, 0, 0, 1]] * 4,
-            linkParentIndices=[0, 1, 0, 3],
-            linkJointTypes=[pb.JOINT_PRISMATIC, pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC, pb.JOINT_REVOLUTE],
-            linkJointAxis=[[0, 0, 1], [0, 1, 0], [0, 0, 1], [0, 1, 0]],
-            physicsClientId=c)
-        self.hub_joint = {"left": 0, "right": 2}
-        self.wheel_link = {"left": 1, "right": 3}
+            linkMasses=masses, linkCollisionShapeIndices=[-1] * n_links, linkVisualShapeIndices=[-1] * n_links,
+            linkPositions=positions, linkOrientations=[[0, 0, 0, 1]] * n_links,
+            linkInertialFramePositions=[[0, 0, 0]] * n_links,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * n_links,
+            linkParentIndices=parents, linkJointTypes=types, linkJointAxis=axes, physicsClientId=c)
+        for w in WHEELS:
+            got = pb.getJointInfo(self.body, self.wheel_link[w], physicsClientId=c)[16]
+            if got != self.hub_joint[w]:
+                raise RuntimeError(f"pybullet numbered the trailer's links otherwise than listed ({w} wheel)")
         i_w = p.wheel_spin_inertia_kg_m2
-        inertias = {-1: list(p.body_inertia_kg_m2), 0: [_HUB_INERTIA_KG_M2] * 3, 2: [_HUB_INERTIA_KG_M2] * 3,
-                    1: [0.5 * i_w, i_w, 0.5 * i_w], 3: [0.5 * i_w, i_w, 0.5 * i_w]}
+        inertias = {-1: list(p.body_inertia_kg_m2)}
+        for w in WHEELS:
+            inertias[self.hub_joint[w]] = [_HUB_INERTIA_KG_M2] * 3
+            inertias[self.wheel_link[w]] = [0.5 * i_w, i_w, 0.5 * i_w]
+            if w in self.mode_joint:
+                inertias[self.mode_joint[w]] = [_HUB_INERTIA_KG_M2] * 3
+        self._hubs = [self.hub_joint[w] for w in WHEELS]
+        self._wheels = [self.wheel_link[w] for w in WHEELS]
         for link in inertias:
             pb.changeDynamics(self.body, link, linearDamping=0, angularDamping=0, jointDamping=0,
                               maxJointVelocity=_MAX_JOINT_VELOCITY, physicsClientId=c)
@@ -275,10 +324,18 @@ class Trailer:
             got = pb.getDynamicsInfo(self.body, link, physicsClientId=c)[2]
             if not np.allclose(got, inertia):
                 raise RuntimeError(f"pybullet did not take the inertia of trailer link {link}: {got} for {inertia}")
-        for j in range(4):
+        for j in range(n_links):
             pb.setJointMotorControl2(self.body, j, pb.VELOCITY_CONTROL, force=0, physicsClientId=c)
         for w in WHEELS:
             pb.resetJointState(self.body, self.hub_joint[w], hub_rel[w][2] - z_design, physicsClientId=c)
+        if p.has_axle_mode:
+            omega = 2 * math.pi * p.axle_mode_Hz
+            self._mode_k = p.axle_mode_mass_kg * omega ** 2
+            self._mode_c = 2 * p.axle_mode_damping_ratio * p.axle_mode_mass_kg * omega
+            # Joint coordinate 0 is the unloaded spring: the modal mass starts at its static sag.
+            for j in self.mode_joint.values():
+                pb.resetJointState(self.body, j, -p.axle_mode_mass_kg * GRAVITY_M_S2 / self._mode_k,
+                                   physicsClientId=c)
         # The towing point: a carrier on a prismatic x joint, at the hitch ball.
         hitch_rel = np.array([p.hitch_ahead_of_axle_m - p.cg_ahead_of_axle_m, 0.0, p.hitch_height_m - p.cg_height_m])
         hitch_world = cg + hitch_rel
@@ -311,7 +368,7 @@ class Trailer:
         """Spring-damper force of each suspension (positive pushes hub down, body up)
         at the state predicted ``lead_s`` ahead."""
         k, cd = self.params.spring_N_per_m, self.params.damper_Ns_per_m
-        states = self.pb.getJointStates(self.body, [0, 2], physicsClientId=self.client)
+        states = self.pb.getJointStates(self.body, self._hubs, physicsClientId=self.client)
         out = {}
         for w, (q, qd, *_rest) in zip(WHEELS, states):
             # q rises when the hub rises relative to the body: the suspension compresses.
@@ -346,7 +403,7 @@ class Trailer:
                            physicsClientId=c)
         pb.setJointMotorControl2(self.tow, 0, pb.VELOCITY_CONTROL, targetVelocity=speed_m_s,
                                  force=_CARRIER_MAX_FORCE_N, physicsClientId=c)
-        starts = pb.getLinkStates(self.body, [1, 3], computeForwardKinematics=1, physicsClientId=c)
+        starts = pb.getLinkStates(self.body, self._wheels, computeForwardKinematics=1, physicsClientId=c)
         for w, ls in zip(WHEELS, starts):
             if hasattr(self.tyres[w], "settle"):
                 # Tyre belt and ring at rest under the start pose: no switch-on transient.
@@ -362,9 +419,9 @@ class Trailer:
         for i in range(n):
             pos_b, orn_b = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
             roll, pitch, _ = pb.getEulerFromQuaternion(orn_b)
-            links = pb.getLinkStates(self.body, [1, 3], computeLinkVelocity=1, computeForwardKinematics=1,
+            links = pb.getLinkStates(self.body, self._wheels, computeLinkVelocity=1, computeForwardKinematics=1,
                                     physicsClientId=c)
-            angles = pb.getJointStates(self.body, [1, 3], physicsClientId=c)
+            angles = pb.getJointStates(self.body, self._wheels, physicsClientId=c)
             forces = {}
             try:
                 for w, ls, js in zip(WHEELS, links, angles):
@@ -402,6 +459,13 @@ class Trailer:
             if problem:
                 stable, message, done = False, f"{problem} at t = {i * dt_s:.4f} s", i + 1
                 break
+            if self.mode_joint:
+                modes = pb.getJointStates(self.body, list(self.mode_joint.values()), physicsClientId=c)
+                for j, (q, qd, *_rest) in zip(self.mode_joint.values(), modes):
+                    # Mid-step prediction as for the suspensions (zero-order hold of the force).
+                    pb.setJointMotorControl2(self.body, j, pb.TORQUE_CONTROL,
+                                             force=-(self._mode_k * (q + 0.5 * dt_s * qd) + self._mode_c * qd),
+                                             physicsClientId=c)
             for w in WHEELS:
                 pb.setJointMotorControl2(self.body, self.hub_joint[w], pb.TORQUE_CONTROL, force=-susp[w][1],
                                          physicsClientId=c)

@@ -655,6 +655,20 @@ properties:
           profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
           profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
           profile_max_amplitude_mm: {type: number, exclusiveMinimum: 0, maximum: 50, default: 20.0, description: "A fitted term taller than this is not a hand-made ramp's waviness: the profile candidate is then rejected."}
+          axle_mode_frequencies_Hz:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            default: [6.0, 7.6, 9.5, 12.0, 15.1, 19.0, 24.0, 30.2, 38.0, 48.0]
+            description: "Frequencies of the axle-mode candidate's grid (a structural mode: a modal mass on a spring to each hub); two sensitivity runs each (mode-<f>Hz-<m>kg). At least three, or empty: no axle-mode candidate."
+          axle_mode_probe_masses_kg:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [4.0, 12.0]
+            description: "The two modal masses each frequency is simulated with; the response at another mass is the parabola through zero and these. Each must be under the hub's own mass (unsprung_mass_kg - wheel_mass_kg)."
+          axle_mode_damping_ratio: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: "Damping of the axle mode, fraction of critical (not fitted: a lightly damped steel structure)."}
+          axle_mode_max_mass_kg: {type: number, exclusiveMinimum: 0, default: 15.0, description: "A fitted modal mass at this limit (or at 0) is not credible: the candidate is then rejected."}
           enveloping_probe_factor:
             type: [number, "null"]
             exclusiveMinimum: 1

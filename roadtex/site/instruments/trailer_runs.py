@@ -226,6 +226,18 @@ def _effect_tyre_enveloping(world: MeasuredWorld, params: dict, rng: np.random.G
             ENVELOPING_PARAMETER: getattr(world.tyre, ENVELOPING_PARAMETER)}
 
 
+def _effect_axle_mode(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The trailer's axle has a structural mode: a modal mass ``mass_kg`` (part of each hub's mass) on a
+    spring to the hub tuned to ``frequency_Hz``, ``damping_ratio`` (0.05) of critical."""
+    mode = {"frequency_Hz": float(params["frequency_Hz"]), "mass_kg": float(params["mass_kg"]),
+            "damping_ratio": float(params.get("damping_ratio", 0.05))}
+    if not (0 < mode["frequency_Hz"] < 500 and 0 < mode["damping_ratio"] < 1):
+        raise ValueError(f"effect axle_mode: need 0 < frequency_Hz < 500 and 0 < damping_ratio < 1, got {params!r}")
+    # The trailer checks that the modal mass is part of the hub's mass.
+    world.trailer = ModelExtension(axle_mode=mode).trailer(world.trailer)
+    return mode
+
+
 def _ramp_ranges(world: MeasuredWorld, name: str) -> list[tuple[float, float]]:
     ramps = [(float(s.x_start_m), float(s.x_end_m)) for s in world.segments if s.surface == RAMP_SURFACE]
     if not ramps:
@@ -295,7 +307,7 @@ def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Gen
 
 EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect_wft_lag,
                                 "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration,
-                                "tyre_enveloping": _effect_tyre_enveloping,
+                                "tyre_enveloping": _effect_tyre_enveloping, "axle_mode": _effect_axle_mode,
                                 "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction}
 
 
