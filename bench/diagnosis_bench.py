@@ -9,8 +9,10 @@ Each case draws, from its own seed, one of: nothing (null), wavy ramps
 sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
 (15-40 %), a ramp-plate friction change (0.3-0.6), wavy ramps with a gain, or a
 belt 2.5-4 times as stiff in bending (``tyre_enveloping``), or an axle mode of 9-18 Hz
-with a modal mass of 5-10 kg (``axle_mode``; towed at 15 km/h, its own site with the
-study's axle-mode grid: at 5 km/h the block barely excites it). The measured world is the test config's
+with a modal mass of 5-10 kg (``axle_mode``), or a tyre 0.7-1.5 mm out of round at wheel
+order 1 and up to 0.4 mm at order 2 (``tyre_runout``); the last two towed at 15 km/h after a
+3 m lead-in (their own site, with the study's axle-mode grid: at 5 km/h the block barely
+excites a mode and a run-out mostly lifts the wheel). The measured world is the test config's
 short block (roadtex/site/trials.py: the model is the block's true geometry,
 so a null case differs from the model by noise, track and start only), four
 repeats (two train, two judge). Per case the table records the truth, what the
@@ -41,19 +43,20 @@ from roadtex.site.trials import merged_config, trial_site
 
 REPO = Path(__file__).resolve().parents[1]
 KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibration", "ramp_friction",
-         "ramp_unevenness+wft_gain", "tyre_enveloping", "axle_mode")
-#: Kinds towed at 15 km/h over the block (their own site): at 5 km/h an axle mode is barely excited.
-FAST_KINDS = {"axle_mode"}
+         "ramp_unevenness+wft_gain", "tyre_enveloping", "axle_mode", "tyre_runout")
+#: Kinds towed at 15 km/h after a 3 m lead-in (their own site): at 5 km/h an axle mode is barely excited and a
+#: run-out mostly lifts the wheel; over the short lead-in the wheel turns half a revolution.
+FAST_KINDS = {"axle_mode", "tyre_runout"}
 #: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
          "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
          "ramp_friction": "surface_friction[ramp_plate]", "tyre_enveloping": "tyre_enveloping",
-         "axle_mode": "axle_mode"}
+         "axle_mode": "axle_mode", "tyre_runout": "wheel_runout"}
 #: The channel each effect shows on.
 CHANNEL = {"ramp_unevenness": "fz_N", "wft_gain": "fz_N", "wft_crosstalk": "fy_N", "tyre_calibration": "fz_N",
-           "ramp_friction": "fy_N", "tyre_enveloping": "fz_N", "axle_mode": "fz_N"}
+           "ramp_friction": "fy_N", "tyre_enveloping": "fz_N", "axle_mode": "fz_N", "tyre_runout": "fz_N"}
 DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": True,
-              "ramp_friction": False, "tyre_enveloping": True, "axle_mode": True}
+              "ramp_friction": False, "tyre_enveloping": True, "axle_mode": True, "tyre_runout": True}
 
 
 
@@ -92,6 +95,10 @@ def draw_case(k: int) -> dict:
         f, m = float(rng.uniform(9.0, 18.0)), float(rng.uniform(5.0, 10.0))
         effects.append({"name": "axle_mode", "frequency_Hz": f, "mass_kg": m})
         truth["axle_mode"] = f
+    if kind == "tyre_runout":
+        a1, a2 = float(rng.uniform(0.7, 1.5)), float(rng.uniform(0.0, 0.4))
+        effects.append({"name": "tyre_runout", "order1_mm": a1, "order2_mm": a2})
+        truth["tyre_runout"] = a1
     return {"case": k, "kind": kind, "effects": effects, "truth": truth}
 
 
@@ -111,6 +118,8 @@ def _value(v):
         return p["factor"]
     if v["name"] == "axle_mode":
         return p["frequency_Hz"]
+    if v["name"] == "wheel_runout":
+        return p["order1_mm"]
     return float("nan")
 
 
@@ -144,7 +153,7 @@ def score(case: dict, report: dict) -> dict:
     return row
 
 
-def main(n_cases: int = 72, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
+def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
     full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
@@ -160,7 +169,7 @@ def main(n_cases: int = 72, out: str = "results/tables/diagnosis_benchmark.csv")
             if fast is None:
                 t0 = time.perf_counter()
                 camp15 = copy.deepcopy(camp)
-                camp15["wft"]["speed_kmh"] = 15.0
+                camp15["wft"]["speed_kmh"], camp15["wft"]["start_x_m"] = 15.0, -3.0
                 study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["diagnosis"]["macro"]
                 fast = trial_site(camp15, full["vehicle"], full["diagnosis"], seed=424242,
                                   macro={k2: v for k2, v in study.items() if k2.startswith("axle_mode_")})
@@ -193,5 +202,5 @@ def main(n_cases: int = 72, out: str = "results/tables/diagnosis_benchmark.csv")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 72,
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 80,
          sys.argv[2] if len(sys.argv) > 2 else "results/tables/diagnosis_benchmark.csv")

@@ -238,6 +238,9 @@ diagnosis:
     profile_terms: 8
     profile_probe_mm: 1.0
     profile_max_amplitude_mm: 20.0
+    runout_orders: [1, 2]
+    runout_probe_mm: 0.5
+    runout_max_mm: 3.0
     axle_mode_frequencies_Hz: [6.0, 7.6, 9.5, 12.0, 15.1, 19.0, 24.0, 30.2, 38.0, 48.0]
     axle_mode_probe_masses_kg: [4.0, 12.0]
     axle_mode_damping_ratio: 0.05

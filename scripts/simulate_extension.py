@@ -5,6 +5,7 @@ from the macro diagnosis (its accepted causes), with the accepted sensor gains
 applied to the measured wheel's channels (docs/diagnosis.md).
 """
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -24,6 +25,12 @@ with log_to(snakemake.log[0]) as log:
     else:  # a sensitivity run: the extension from the rule, no sensor model
         report = {"extension": p.extension, "sensor_gains": {}, "sensor_crosstalk": {}}
     ext = ModelExtension.from_dict(report["extension"], f"{getattr(inp, 'diagnosis', 'sensitivity run')}: extension")
+    omitted = {}
+    if "diagnosis" in inp.keys() and ext.wheel_runout:
+        # The run-out acts at each repeat's own wheel angle; one extended run has one (docs/diagnosis.md).
+        omitted["wheel_runout"] = ext.wheel_runout
+        ext = dataclasses.replace(ext, wheel_runout=[])
+        log.warning("the accepted run-out is not re-simulated: each held-out repeat starts at its own wheel angle")
     gains, crosstalk = report["sensor_gains"], report["sensor_crosstalk"]
     log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s", p.section, p.res,
              p.speed_kmh, p.tyre, ext.as_dict(), gains)
@@ -33,6 +40,6 @@ with log_to(snakemake.log[0]) as log:
         raise RuntimeError(f"the run with extension {ext.as_dict()} was unstable: {meta['message']}")
     series = apply_sensor_gains(series, meta["measured_wheel"], gains, crosstalk)
     meta.update(section=p.section, road_resolution_mm=p.res, road_file=str(inp.grid), sensor_gains=gains,
-                sensor_crosstalk=crosstalk)
+                sensor_crosstalk=crosstalk, extension_not_simulated=omitted or None)
     write_atomic(snakemake.output.series, lambda fh: series.to_parquet(fh, index=False))
     write_atomic(snakemake.output.meta, lambda fh: json.dump(meta, fh, indent=2, sort_keys=True), binary=False)

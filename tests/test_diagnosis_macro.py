@@ -5,6 +5,7 @@ here the runs are synthetic series whose sensitivities are known, so every
 verdict has an exact expectation.
 """
 
+import dataclasses
 import json
 import math
 
@@ -421,3 +422,47 @@ def test_axle_mode_extension_round_trips_and_validates():
         ModelExtension.from_dict({"axle_mode": {"frequency_Hz": 14.0, "mass_kg": -1.0, "damping_ratio": 0.05}})
     with pytest.raises(ValueError, match="axle_mode"):
         ModelExtension.from_dict({"axle_mode": {"frequency_Hz": 14.0}})
+
+
+# ----------------------------------------------------------------------------- run-out
+
+def test_wheel_runout_is_fitted_across_repeats_that_start_at_their_own_wheel_angle():
+    """Sensitivities against the simulation's angle, measured repeats offset by their start angles: the
+    rotated design recovers the run-out in the encoder's angle; a road feature (the same in every repeat)
+    is not a run-out; a case without wheel angles cannot be fitted."""
+    from roadtex.diagnosis.engine import Case
+    from roadtex.diagnosis.macro import WheelRunout
+
+    x = np.arange(0.0, 3.0, 1e-3)
+    th_s = x / 0.38
+    k_eff, probe = 5e4, 0.5e-3
+    sens = {"ro-1-cos": k_eff * probe * np.cos(th_s), "ro-1-sin": k_eff * probe * np.sin(th_s),
+            "ro-2-cos": k_eff * probe * np.cos(2 * th_s), "ro-2-sin": k_eff * probe * np.sin(2 * th_s)}
+    a1, b1, a2, b2 = 0.6e-3, -0.3e-3, 0.1e-3, 0.2e-3
+    p = 4000 + 100 * np.sin(2 * np.pi * x / 0.7)
+    rng = np.random.default_rng(2)
+    cases = []
+    for k, d in enumerate((0.4, 2.9, 4.4, 1.3)):
+        th_m = th_s + d
+        dr = a1 * np.cos(th_m) + b1 * np.sin(th_m) + a2 * np.cos(2 * th_m) + b2 * np.sin(2 * th_m)
+        m = p + k_eff * dr + 3.0 * rng.standard_normal(x.size)
+        cases.append(Case(f"r{k}", k < 2, 1e-3, m, p, meta={"sensitivities": sens, "angle_offset_rad": d}))
+    cand = WheelRunout([1, 2], 0.5, 3.0)
+    fit = cand.fit(cases)
+    phys = cand.physical(fit)
+    assert phys["order1_mm"] == pytest.approx(math.hypot(a1, b1) * 1e3, rel=0.01)
+    assert phys["phase1_deg"] == pytest.approx(math.degrees(math.atan2(b1, a1)) % 360, abs=1.0)
+    assert phys["order2_mm"] == pytest.approx(math.hypot(a2, b2) * 1e3, rel=0.02)
+    np.testing.assert_allclose(phys["coefficients_m"], [[a1, b1], [a2, b2]], atol=1e-5)
+    assert cand.check(cases, fit) is None
+    held = [c for c in cases if not c.training]
+    assert all(np.std(c.measured - cand.apply(c, fit)) < 3.5 for c in held)
+    # The same wave fixed to the road (every repeat at one phase) fits the training repeats as a run-out
+    # of one phase per repeat only: held out at another start angle, it does not carry over.
+    road = [dataclasses.replace(c, measured=p + k_eff * a1 * np.cos(th_s)) for c in cases]
+    fit_road = cand.fit([c for c in road if c.training])
+    assert any(np.std(c.measured - cand.apply(c, fit_road)) > 5 for c in road if not c.training)
+    with pytest.raises(ValueError, match="no wheel angle"):
+        cand.fit([dataclasses.replace(cases[0], meta={"sensitivities": sens, "angle_offset_rad": None})])
+    assert sensitivity_runs({**CFG, "runout_orders": [1], "runout_probe_mm": 0.5}, SEGMENTS)["ro-1-sin"] == \
+        {"wheel_runout": [[0.0, 0.0005]]}

@@ -31,13 +31,16 @@ def site():
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
 
 
-def _mode_site():
-    """The test block towed at 15 km/h with the study's axle-mode grid: at 5 km/h the joints barely
-    excite a mode of tens of hertz (a 12 Hz, 8 kg mode moves the held-out Fz error by 0.09 points)."""
+@pytest.fixture(scope="module")
+def fast_site():
+    """The test block towed at 15 km/h after a 3 m lead-in on the floor, with the study's axle-mode grid.
+    At 5 km/h the joints barely excite a mode of tens of hertz (a 12 Hz, 8 kg mode moves the held-out Fz
+    error by 0.09 points) and a run-out mostly lifts the wheel against the soft suspension (1 mm: 10 N rms
+    against 20-45 N of residual); over the short lead-in the wheel turns half a revolution."""
     study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
     full = merged_config(study, yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
-    camp["wft"]["speed_kmh"] = 15.0
+    camp["wft"]["speed_kmh"], camp["wft"]["start_x_m"] = 15.0, -3.0
     grid = {k: v for k, v in study["diagnosis"]["macro"].items() if k.startswith("axle_mode_")}
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=grid)
 
@@ -128,10 +131,25 @@ def test_a_stiffer_belt_is_found_as_enveloping_with_its_factor(site, tmp_path):
     assert all(v["name"] == "tyre_enveloping" for v in rep["channels"]["fy_N"]["accepted"])
 
 
-# Slow (its own site: 22 more trailer runs); bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+# Slow (its own site: 36 trailer runs); bench/diagnosis_bench.py runs this kind of trial (eight seeds).
 @pytest.mark.slow
-def test_an_axle_mode_is_found_with_its_frequency(tmp_path):
-    site = _mode_site()
+def test_an_out_of_round_tyre_is_found_with_its_run_out(fast_site, tmp_path):
+    """Each repeat starts at its own wheel angle: the run-out's phase follows the encoder, not the road."""
+    a1, a2 = _draw(9, 0.7, 1.5), _draw(10, 0.0, 0.4)
+    rep = _diagnose(fast_site, _measured(fast_site, [{"name": "tyre_runout", "order1_mm": a1, "order2_mm": a2}],
+                                         tmp_path))
+    fz = rep["channels"]["fz_N"]
+    first = fz["accepted"][0]
+    assert first["name"] == "wheel_runout", [v["name"] for v in fz["accepted"]]
+    assert abs(first["physical"]["order1_mm"] - a1) < 0.25 * a1, (first["physical"], a1)
+    assert fz["error_after_pct"] < fz["error_before_pct"]
+    assert len(rep["extension"]["wheel_runout"]) == 2
+
+
+# Slow (its own site: 36 trailer runs); bench/diagnosis_bench.py runs this kind of trial (eight seeds).
+@pytest.mark.slow
+def test_an_axle_mode_is_found_with_its_frequency(fast_site, tmp_path):
+    site = fast_site
     f, m = _draw(7, 9.0, 18.0), _draw(8, 5.0, 10.0)
     rep = _diagnose(site, _measured(site, [{"name": "axle_mode", "frequency_Hz": f, "mass_kg": m}], tmp_path))
     fz = rep["channels"]["fz_N"]

@@ -22,11 +22,13 @@ candidate                  extension                                      sensit
                            same vertical stiffness)
 ``axle_mode``              a structural mode of the axle: a modal mass    two per frequency of a grid
                            on a spring to each hub                        (two probe masses)
+``wheel_runout``           the measured tyre out of round: its radius     two per wheel order (cos, sin),
+                           varies with the wheel angle (orders 1, 2)      rotated to each repeat's angle
 ========================== ============================================== ===============================
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
 ``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``,
-``mode-<f>Hz-<m>kg``. The fitted
+``mode-<f>Hz-<m>kg``, ``ro-<k>-cos`` and ``ro-<k>-sin``. The fitted
 extension of every accepted physical cause is turned back into a
 :class:`~roadtex.vehicle.extension.ModelExtension` (:func:`extended_model`),
 which the workflow re-simulates: that run is the "extended" column of
@@ -51,14 +53,14 @@ from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["AxleMode", "LinearisedCause", "TyreEnveloping", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
+__all__ = ["AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
            "sensitivity_runs"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
 #: The enveloping candidate's sensitivity runs: the belt's bending stiffness times and divided by the probe.
 ENVELOPING_RUNS = ("env-up", "env-down")
 #: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
-_SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode")
+_SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode", "wheel_runout")
 
 
 def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
@@ -86,6 +88,12 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
+    for k in cfg.get("runout_orders") or []:
+        probe = float(cfg["runout_probe_mm"]) * 1e-3
+        for part, pair in (("cos", [probe, 0.0]), ("sin", [0.0, probe])):
+            coeffs = [[0.0, 0.0] for _ in range(int(k))]
+            coeffs[int(k) - 1] = pair
+            out[f"ro-{int(k)}-{part}"] = {"wheel_runout": coeffs}
     for f in cfg.get("axle_mode_frequencies_Hz") or []:
         for m in cfg["axle_mode_probe_masses_kg"]:
             out[mode_run(f, m)] = {"axle_mode": {"frequency_Hz": float(f), "mass_kg": float(m),
@@ -98,7 +106,7 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
 
 
 def mode_run(frequency_Hz: float, mass_kg: float) -> str:
-    """The name of an axle-mode sensitivity run: ``mode-<f>Hz-<m>kg``."""
+    """The name of an axle-mode sensitivity run: ``mode-<f>Hz-<m>kg``, ``ro-<k>-cos`` and ``ro-<k>-sin``."""
     return f"mode-{float(frequency_Hz):g}Hz-{float(mass_kg):g}kg"
 
 
@@ -287,6 +295,69 @@ class AxleMode(Candidate):
                 "damping_ratio": self.zeta}
 
 
+class WheelRunout(LinearisedCause):
+    """The measured tyre out of round: ``dr(theta) = sum_k a_k cos(k theta) + b_k sin(k theta)``
+    against the wheel angle the encoder reads (:mod:`roadtex.vehicle.runout`).
+
+    The sensitivity runs ``ro-<k>-cos`` and ``ro-<k>-sin`` simulate a probe
+    run-out against the *simulation's* wheel angle, which starts at 0; a
+    measured repeat starts at its own angle, ``theta_m = theta_s + d`` with
+    ``d`` the case's ``angle_offset_rad``
+    (:func:`~roadtex.diagnosis.vehicle_cases.vehicle_case`). In the
+    simulation's angle the repeat's run-out is
+    ``(a cos kd + b sin kd) cos k theta_s + (b cos kd - a sin kd) sin k theta_s``,
+    so each case's design rotates the two sensitivities by ``k d``; the
+    ``a_k, b_k`` are fitted linearly across repeats (which, starting at
+    different angles, tell a run-out from a road feature). A case without a
+    wheel angle cannot be rotated: the candidate then fails to fit.
+    """
+
+    def __init__(self, orders: Sequence[int], probe_mm: float, max_mm: float):
+        self.orders = [int(k) for k in orders]
+        params = [f"ro-{k}-{part}" for k in self.orders for part in ("cos", "sin")]
+        self.probe = float(probe_mm) * 1e-3
+        bound = float(max_mm) * 1e-3 / self.probe
+        super().__init__("wheel_runout", params,
+                         "residual at wheel orders 1 and 2, its phase following each repeat's wheel angle",
+                         bounds={p: (-bound, bound) for p in params})
+
+    def _design(self, case):
+        d = case.meta.get("angle_offset_rad")
+        if d is None:
+            raise ValueError(f"case {case.case_id} has no wheel angle: a run-out cannot be fitted")
+        try:
+            sens = case.meta["sensitivities"]
+            cols = []
+            for k in self.orders:
+                sc, ss = (np.asarray(sens[f"ro-{k}-{part}"], dtype=np.float64) for part in ("cos", "sin"))
+                c, s = math.cos(k * d), math.sin(k * d)
+                cols += [c * sc - s * ss, s * sc + c * ss]
+        except KeyError as err:
+            raise ValueError(f"case {case.case_id} has no run-out sensitivity {err}") from err
+        return np.column_stack(cols)
+
+    def physical(self, params) -> dict:
+        out = {"coefficients_m": []}
+        for k in self.orders:
+            a, b = params[f"ro-{k}-cos"] * self.probe, params[f"ro-{k}-sin"] * self.probe
+            sa, sb = params[f"ro-{k}-cos_se"] * self.probe, params[f"ro-{k}-sin_se"] * self.probe
+            amp = math.hypot(a, b)
+            out[f"order{k}_mm"] = amp * 1e3
+            out[f"order{k}_mm_se"] = (math.hypot(a * sa, b * sb) / amp if amp > 0 else math.hypot(sa, sb)) * 1e3
+            out[f"phase{k}_deg"] = math.degrees(math.atan2(b, a)) % 360.0
+            out["coefficients_m"].append([a, b])
+        # Orders below the first fitted stay round (the extension lists orders from 1).
+        full = [[0.0, 0.0] for _ in range(max(self.orders))]
+        for k, c in zip(self.orders, out["coefficients_m"]):
+            full[k - 1] = c
+        out["coefficients_m"] = full
+        return out
+
+
+def _wheel_runout(cfg) -> WheelRunout:
+    return WheelRunout(cfg["runout_orders"], cfg["runout_probe_mm"], cfg["runout_max_mm"])
+
+
 def _axle_mode(cfg) -> AxleMode:
     return AxleMode(cfg["axle_mode_frequencies_Hz"], cfg["axle_mode_probe_masses_kg"], cfg["axle_mode_damping_ratio"],
                     cfg["axle_mode_max_mass_kg"])
@@ -334,6 +405,8 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
                                          bounds={n: (-a_max, a_max) for n in names}))
     if cfg.get("axle_mode_frequencies_Hz"):
         cands.append(_axle_mode(cfg))
+    if cfg.get("runout_orders"):
+        cands.append(_wheel_runout(cfg))
     if all(n in runs for n in ENVELOPING_RUNS):
         cands.append(TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]))
     return cands, baseline
@@ -397,6 +470,8 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
                "bending_length_factor": f ** 0.25}
     elif name == "axle_mode":
         out = _axle_mode(cfg).physical(p)
+    elif name == "wheel_runout":
+        out = _wheel_runout(cfg).physical(p)
     elif name == "sensor_gain":
         out = {"gain": p["gain"], "gain_se": p["gain_se"]}
     elif name.startswith("crosstalk["):
@@ -490,7 +565,7 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted verdict is marked ``used_in_extension`` (a profile or re-fit
     accepted on another channel is evidence, not part of the model).
     """
-    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "axle_mode": {}}
+    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "axle_mode": {}, "wheel_runout": []}
     gains, best_mu, crosstalk = {}, {}, {}
     for channel, res in channels.items():
         for v in res["accepted"]:
@@ -513,6 +588,8 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
                 elif name == "tyre_enveloping":
                     ext["tyre_factors"][phys["parameter"]] = phys["factor"]
+                elif name == "wheel_runout":
+                    ext["wheel_runout"] = phys["coefficients_m"]
                 elif name == "axle_mode":
                     ext["axle_mode"] = {"frequency_Hz": phys["frequency_Hz"], "mass_kg": phys["mass_kg"],
                                         "damping_ratio": phys["damping_ratio"]}

@@ -29,6 +29,8 @@ from roadtex.tables.percentage_error import (
 
 __all__ = ["segment_labels", "vehicle_case"]
 
+ANGLE = "angle_rad"
+
 
 def segment_labels(distance_m, segments) -> np.ndarray:
     """The ``surface`` of the segment each distance lies in (``""`` outside every segment)."""
@@ -45,6 +47,25 @@ def _channel(series: pd.DataFrame, wheel: str, channel: str) -> pd.DataFrame:
     if col not in series.columns or DISTANCE not in series.columns:
         raise ValueError(f"the series has no {DISTANCE!r} or {col!r} column")
     return series[[DISTANCE, col]].rename(columns={col: channel})
+
+
+def _angle_offset(measured, wm, simulated, ws, offset_m, grid) -> float | None:
+    """The measured wheel's angle less the simulated one's at the same distance (circular mean), rad;
+    None when either series has no wheel angle (a log without an encoder).
+
+    A tyre that is not round (a run-out) acts at the wheel's angle, which each
+    repeat starts at its own value: the candidate rotates its sensitivities by it.
+    """
+    col_m, col_s = f"{wm}_{ANGLE}", f"{ws}_{ANGLE}"
+    if col_m not in measured.columns or col_s not in simulated.columns:
+        return None
+    m = measured[[DISTANCE, col_m]].rename(columns={col_m: ANGLE})
+    m[DISTANCE] = m[DISTANCE] + offset_m
+    s = simulated[[DISTANCE, col_s]].rename(columns={col_s: ANGLE})
+    d = (resample_on_distance(m, [ANGLE], grid)[ANGLE].to_numpy()
+         - resample_on_distance(s, [ANGLE], grid)[ANGLE].to_numpy())
+    d = d[np.isfinite(d)]
+    return float(np.angle(np.mean(np.exp(1j * d)))) if d.size else None
 
 
 def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, simulated: pd.DataFrame,
@@ -79,7 +100,9 @@ def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, s
     Case
         ``meta`` holds ``offset_m`` (added to the measured distance),
         ``speed_kmh``, ``distance_m`` (the grid), ``sensitivities`` and
-        ``cross`` (``channel -> simulated signal`` on the grid).
+        ``cross`` (``channel -> simulated signal`` on the grid) and
+        ``angle_offset_rad`` (the measured wheel angle less the simulated one,
+        or None without angles).
     """
     wm, ws = measured_meta["measured_wheel"], simulated_meta["measured_wheel"]
     sim_fz, meas_fz = _channel(simulated, ws, "fz_N"), _channel(measured, wm, "fz_N")
@@ -105,9 +128,10 @@ def vehicle_case(case_id: str, measured: pd.DataFrame, measured_meta: Mapping, s
     for other in cross_channels:
         if other != channel:
             cross[other] = resample_on_distance(_channel(simulated, ws, other), [other], grid)[other].to_numpy()
+    angle_offset = _angle_offset(measured, wm, simulated, ws, offset, grid)
     speed_m_s = float(measured_meta["speed_kmh"]) / 3.6
     return Case(case_id, training, step_m, m, p, time_step_s=step_m / speed_m_s,
                 labels=segment_labels(grid, simulated_meta.get("segments", [])),
                 meta={"offset_m": float(offset), "speed_kmh": float(measured_meta["speed_kmh"]),
                       "distance_m": grid, "sensitivities": sens, "channel": channel,
-                      "cross": cross})
+                      "cross": cross, "angle_offset_rad": angle_offset})

@@ -31,6 +31,7 @@ NAMING = {
     "tyre_calibration": ("macro", "baseline_refit", "stiffness_factor", None),
     "tyre_enveloping": ("macro", "tyre_enveloping", "bending_factor", "factor"),
     "axle_mode": ("macro", "axle_mode", "frequency_Hz", "frequency_Hz"),
+    "tyre_runout": ("macro", "wheel_runout", "order1_mm", "order1_mm"),
     "rubber_warmup": ("micro", "rubber_warmup", "length_mm", "warmup_length_mm"),
     "rubber_tg": ("micro", "flash_temperature", "tg_C", "tg_C"),
     "adhesion": ("micro", "adhesion", "mu", "adhesion_mu"),

@@ -12,6 +12,9 @@ A :class:`ModelExtension` is a small, serialisable change of one run's model
   x_start)``, the same across the road's width; each term vanishes at both
   ends, so the segment still meets its neighbours (a ramp that is not the
   plane the ramp model made of it);
+- ``wheel_runout``: a radial run-out of the measured wheel's tyre,
+  ``[[a_1, b_1], [a_2, b_2], ...]`` m by wheel order against the wheel
+  angle the encoder reads (:mod:`roadtex.vehicle.runout`);
 - ``axle_mode``: a structural mode of the trailer's axle at each hub
   (``frequency_Hz``, ``mass_kg``, ``damping_ratio``; the trailer's
   ``axle_mode_*`` parameters, :class:`roadtex.vehicle.trailer.TrailerParams`).
@@ -30,6 +33,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from roadtex.surface.grid import RoadGrid
+from roadtex.vehicle.runout import MAX_RUNOUT_M, RadialRunout
 from roadtex.vehicle.tyre import TyreParams
 
 __all__ = ["ENVELOPING_PARAMETER", "MAX_HARMONIC_M", "ModelExtension", "harmonic_profile", "mu_sections"]
@@ -89,12 +93,15 @@ class ModelExtension:
         Segment name -> half-sine coefficients, m.
     axle_mode : dict
         ``frequency_Hz``, ``mass_kg`` and ``damping_ratio`` of an axle mode, or empty.
+    wheel_runout : list
+        ``[a_k, b_k]`` per wheel order from 1, m (the measured wheel), or empty.
     """
 
     tyre_factors: dict = dataclasses.field(default_factory=dict)
     surface_mu: dict = dataclasses.field(default_factory=dict)
     segment_harmonics: dict = dataclasses.field(default_factory=dict)
     axle_mode: dict = dataclasses.field(default_factory=dict)
+    wheel_runout: list = dataclasses.field(default_factory=list)
 
     @classmethod
     def from_dict(cls, d: Mapping | None, where: str = "extension") -> ModelExtension:
@@ -102,7 +109,7 @@ class ModelExtension:
         unknown = set(d) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise ValueError(f"{where}: unknown keys {sorted(unknown)}; expected tyre_factors, surface_mu, "
-                             "segment_harmonics, axle_mode")
+                             "segment_harmonics, axle_mode, wheel_runout")
         harmonics = d.get("segment_harmonics") or {}
         for seg, a in harmonics.items():
             if not isinstance(a, (list, tuple)) or not all(isinstance(v, (int, float)) for v in a):
@@ -114,8 +121,15 @@ class ModelExtension:
                                             for v in mode.values()):
                 raise ValueError(f"{where}.axle_mode: expected {sorted(keys)}, each a finite number > 0, got {mode!r}")
             mode = {k: float(v) for k, v in mode.items()}
+        runout = d.get("wheel_runout") or []
+        if runout:
+            try:
+                runout = [list(c) for c in RadialRunout(tuple(tuple(c) for c in runout)).coefficients_m]
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"{where}.wheel_runout: expected [[a_1, b_1], ...] in m, each under "
+                                 f"{MAX_RUNOUT_M} m, got {runout!r}") from err
         ext = cls(dict(d.get("tyre_factors") or {}), dict(d.get("surface_mu") or {}),
-                  {k: [float(v) for v in a] for k, a in harmonics.items()}, mode)
+                  {k: [float(v) for v in a] for k, a in harmonics.items()}, mode, runout)
         tyre_fields = {f.name for f in dataclasses.fields(TyreParams)}
         for name, f in ext.tyre_factors.items():
             if name not in tyre_fields:
@@ -136,7 +150,12 @@ class ModelExtension:
 
     @property
     def empty(self) -> bool:
-        return not (self.tyre_factors or self.surface_mu or self.segment_harmonics or self.axle_mode)
+        return not (self.tyre_factors or self.surface_mu or self.segment_harmonics or self.axle_mode
+                    or self.wheel_runout)
+
+    def runout(self) -> RadialRunout | None:
+        """The measured wheel's run-out, or None."""
+        return RadialRunout(tuple(tuple(c) for c in self.wheel_runout)) if self.wheel_runout else None
 
     def tyre(self, params: TyreParams) -> TyreParams:
         return dataclasses.replace(params, **{k: getattr(params, k) * float(f) for k, f in self.tyre_factors.items()})

@@ -30,6 +30,7 @@ from roadtex.surface.holes import fill_holes
 from roadtex.vehicle.contact import TyreOnRoad
 from roadtex.vehicle.quarter_car import QuarterCar, QuarterCarParams
 from roadtex.vehicle.road_surface import RoadSurface
+from roadtex.vehicle.runout import RadialRunout, RunoutTyre
 from roadtex.vehicle.trailer import WHEELS, Trailer, TrailerParams
 from roadtex.vehicle.tyre import Tyre, TyreParams
 
@@ -227,11 +228,14 @@ def simulate_quarter_car(grid: RoadGrid, params: QuarterCarParams, tyre_params: 
 
 def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: TrailerParams, tyre_params: TyreParams,
                      speed_kmh: float, settings: SimulationSettings, start_x_m: float, end_x_m: float,
-                     left_track_y_m: float, progress=None) -> tuple[pd.DataFrame, dict]:
+                     left_track_y_m: float, progress=None, left_runout: RadialRunout | None = None,
+                     left_start_angle_rad: float = 0.0) -> tuple[pd.DataFrame, dict]:
     """Tow the trailer with its left wheel on ``left_road`` (along ``left_track_y_m``)
     and its right wheel on ``right_road``; ``start_x_m``/``end_x_m`` refer to the axle.
 
-    The series' ``distance_m`` is the left (measured) wheel's ``x``.
+    The series' ``distance_m`` is the left (measured) wheel's ``x``. ``left_runout``:
+    a radial run-out of the left tyre against its wheel angle, which starts at
+    ``left_start_angle_rad`` (:mod:`roadtex.vehicle.runout`).
     """
     if speed_kmh <= 0:
         raise ValueError(f"speed_kmh must be > 0, got {speed_kmh}")
@@ -241,14 +245,17 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
     n_sub, dt = settings.substeps(v)
     roads = {"left": left_road, "right": right_road}
     tyres = {w: TyreOnRoad(Tyre(tyre_params), roads[w]) for w in WHEELS}
+    if left_runout is not None:
+        tyres["left"] = RunoutTyre(tyres["left"], left_runout, left_start_angle_rad)
     ys = {"left": left_track_y_m, "right": left_track_y_m - params.track_m}
-    ground = {w: float(tyres[w].road.height(np.array([start_x_m]), np.array([ys[w]]))[0]) for w in WHEELS}
+    ground = {w: float(_road(tyres[w]).height(np.array([start_x_m]), np.array([ys[w]]))[0]) for w in WHEELS}
     duration = (end_x_m - start_x_m) / v
     wall = time.perf_counter()
     with Trailer(params, tyres, tyre_params.vertical_stiffness_N_per_m, start_x_m, left_track_y_m, ground) as tr:
         run = tr.run(v, duration, dt, max_travel_m=settings.max_suspension_travel_m,
                      max_tilt_rad=math.radians(settings.max_tilt_deg),
-                     max_hitch_error_m=settings.max_hitch_error_mm * 1e-3, progress=progress)
+                     max_hitch_error_m=settings.max_hitch_error_mm * 1e-3, progress=progress,
+                     wheel_start_angle_rad={"left": float(left_start_angle_rad)})
     wall = time.perf_counter() - wall
     series = _series(run.time_s, WHEELS, run.wheel_x_m, run.wheel_angle_rad, run.wft, run.in_contact, "left", n_sub)
     simulated = float(run.time_s.size * dt)
@@ -258,10 +265,17 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
         output_rate_Hz=settings.output_rate_Hz, simulated_time_s=simulated, wall_time_s=wall,
         real_time_factor=simulated / wall if wall > 0 else None,
         no_contact_fraction=_contact_report(run.in_contact, n_sub), track_y_m=float(left_track_y_m),
-        out_of_grid_fraction={w: float(tyres[w].road.out_of_grid_queries / max(tyres[w].road.queries, 1))
+        out_of_grid_fraction={w: float(_road(tyres[w]).out_of_grid_queries / max(_road(tyres[w]).queries, 1))
                               for w in WHEELS},
+        left_runout_m=None if left_runout is None else [list(c) for c in left_runout.coefficients_m],
+        left_start_angle_rad=float(left_start_angle_rad),
         vehicle_parameters=dataclasses.asdict(params), tyre_parameters=dataclasses.asdict(tyre_params))
     return series, meta
+
+
+def _road(tyre):
+    """The prepared road of a tyre on the vehicles' interface (through a run-out wrapper)."""
+    return tyre.tyre.road if isinstance(tyre, RunoutTyre) else tyre.road
 
 
 def flat_track(z_m: float, start_x_m: float, end_x_m: float, y_m: float) -> RoadSurface:

@@ -80,8 +80,9 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         y = _track_y(grid, rc["track_y_m"])
         if ext.surface_mu:
             raise ValueError("a quarter-car run has one friction coefficient: surface_mu does not apply")
-        if ext.axle_mode:
-            raise ValueError("the quarter car has no axle: axle_mode applies to the trailer")
+        if ext.axle_mode or ext.wheel_runout:
+            raise ValueError("axle_mode and wheel_runout apply to the trailer (its axle, its measured wheel), "
+                             "not to the quarter car")
         series, meta = simulate_quarter_car(ext.grid(grid, segments), trailer.quarter_car(), tyre, speed_kmh, settings,
                                             float(rc["start_x_m"]), length - float(rc["end_margin_m"]), y,
                                             progress=progress)
@@ -96,7 +97,7 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         right = flat_track(z_flat, start, end, y - trailer.track_m)
         left = road_surface(ext.grid(grid, segments), mu=ext.mu(segments, DEFAULT_MU))
         series, meta = simulate_trailer(left, right, trailer, tyre, speed_kmh, settings, start, end, y,
-                                        progress=progress)
+                                        progress=progress, left_runout=ext.runout())
         meta["flat_track_height_m"] = z_flat
         meta["levelling"] = fit if rc["level"] else None
     meta["tyre_resolution"] = tyre_resolution

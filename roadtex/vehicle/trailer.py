@@ -385,8 +385,12 @@ class Trailer:
         return float(np.linalg.norm(np.asarray(pos) + rot @ self._hitch_rel - tow))
 
     def run(self, speed_m_s: float, duration_s: float, dt_s: float, max_travel_m: float = 0.15,
-            max_tilt_rad: float = 0.5, max_hitch_error_m: float = 0.01, progress=None) -> VehicleRun:
+            max_tilt_rad: float = 0.5, max_hitch_error_m: float = 0.01, progress=None,
+            wheel_start_angle_rad: dict | None = None) -> VehicleRun:
         """Tow at constant speed for ``duration_s``; record every step.
+
+        ``wheel_start_angle_rad``: each wheel's joint angle at the start (0 by
+        default; it matters only to a tyre that is not round, a run-out).
 
         The run stops early, flagged unstable, when a state is not finite, a
         suspension travels more than ``max_travel_m`` from its static position,
@@ -396,9 +400,10 @@ class Trailer:
         pb, c = self.pb, self.client
         pb.setTimeStep(dt_s, physicsClientId=c)
         pb.resetBaseVelocity(self.body, [speed_m_s, 0, 0], [0, 0, 0], physicsClientId=c)
+        start = wheel_start_angle_rad or {}
         for w in WHEELS:
-            pb.resetJointState(self.body, self.wheel_link[w], 0.0, speed_m_s / self.tyres[w].radius_m,
-                               physicsClientId=c)
+            pb.resetJointState(self.body, self.wheel_link[w], float(start.get(w, 0.0)),
+                               speed_m_s / self.tyres[w].radius_m, physicsClientId=c)
         pb.resetJointState(self.tow, 0, pb.getJointState(self.tow, 0, physicsClientId=c)[0], speed_m_s,
                            physicsClientId=c)
         pb.setJointMotorControl2(self.tow, 0, pb.VELOCITY_CONTROL, targetVelocity=speed_m_s,

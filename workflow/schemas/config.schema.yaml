@@ -655,6 +655,14 @@ properties:
           profile_terms: {type: integer, minimum: 1, default: 8, description: "Half-sine terms per segment (the shortest wavelength is twice the segment over this: 107 mm on the 427 mm ramps)."}
           profile_probe_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Amplitude of each term in its sensitivity run.}
           profile_max_amplitude_mm: {type: number, exclusiveMinimum: 0, maximum: 50, default: 20.0, description: "A fitted term taller than this is not a hand-made ramp's waviness: the profile candidate is then rejected."}
+          runout_orders:
+            type: array
+            items: {type: integer, minimum: 1, maximum: 8}
+            uniqueItems: true
+            default: [1, 2]
+            description: "Wheel orders of the run-out candidate (the measured tyre out of round, against the logged wheel angle); two sensitivity runs each (ro-<k>-cos, ro-<k>-sin). Empty: no run-out candidate."
+          runout_probe_mm: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "Amplitude of the run-out sensitivity runs."}
+          runout_max_mm: {type: number, exclusiveMinimum: 0, maximum: 5, default: 3.0, description: "A fitted run-out coefficient beyond this is not a tyre out of round: the candidate is then rejected."}
           axle_mode_frequencies_Hz:
             type: array
             items: {type: number, exclusiveMinimum: 0}

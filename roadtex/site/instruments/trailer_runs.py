@@ -36,6 +36,7 @@ from roadtex.site.sections import TrailerBlock, build_site
 from roadtex.surface.grid import RoadGrid
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER, ModelExtension, mu_sections
 from roadtex.vehicle.road_surface import DEFAULT_MU, RoadSurface
+from roadtex.vehicle.runout import MAX_RUNOUT_M, RadialRunout
 from roadtex.vehicle.runs import SimulationSettings, simulate_trailer
 from roadtex.vehicle.trailer import WHEELS, TrailerParams
 from roadtex.vehicle.tyre import TyreParams
@@ -124,6 +125,10 @@ class MeasuredWorld:
     true_processors, log_processors : list of callables
         ``f(series) -> series`` applied to the true series before the sensor,
         and to the log after it (in order).
+    left_runout : RadialRunout or None
+        The left (measured) tyre's radial run-out against its wheel angle.
+    left_start_angle_rad : float
+        The left wheel's angle at the first sample (the encoder's reading).
     """
 
     left_road: RoadSurface
@@ -137,6 +142,8 @@ class MeasuredWorld:
     seed: int = 0
     true_processors: list = dataclasses.field(default_factory=list)
     log_processors: list = dataclasses.field(default_factory=list)
+    left_runout: RadialRunout | None = None
+    left_start_angle_rad: float = 0.0
 
 
 def _effect_wft_gain(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
@@ -238,6 +245,29 @@ def _effect_axle_mode(world: MeasuredWorld, params: dict, rng: np.random.Generat
     return mode
 
 
+def _effect_tyre_runout(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The measured wheel's tyre is out of round: ``order<k>_mm`` amplitudes at wheel orders 1 and 2,
+    phases ``phase<k>_deg`` against the encoder's angle (drawn from the campaign seed if not given: the
+    same tyre in every repeat). Every repeat starts at its own wheel angle, drawn here."""
+    amps, phases = [], []
+    shape = np.random.default_rng(np.random.SeedSequence([int(world.seed), 0x52554E]))
+    drawn = shape.uniform(0.0, 360.0, 2)
+    for k in (1, 2):
+        a = float(params.get(f"order{k}_mm", 0.0))
+        if not (math.isfinite(a) and 0 <= a < MAX_RUNOUT_M * 1e3):
+            raise ValueError(f"effect tyre_runout: order{k}_mm must lie in [0, {MAX_RUNOUT_M * 1e3:g}), got {a!r}")
+        amps.append(a * 1e-3)
+        phases.append(math.radians(float(params.get(f"phase{k}_deg", drawn[k - 1]))))
+    if not any(amps):
+        raise ValueError("effect tyre_runout: give order1_mm or order2_mm (> 0)")
+    world.left_runout = RadialRunout.from_orders(amps, phases)
+    world.left_start_angle_rad = float(rng.uniform(0.0, 2 * math.pi))
+    return {"order1_mm": amps[0] * 1e3, "order2_mm": amps[1] * 1e3,
+            "phase1_deg": math.degrees(phases[0]), "phase2_deg": math.degrees(phases[1]),
+            "start_angle_rad": world.left_start_angle_rad,
+            "coefficients_m": [list(c) for c in world.left_runout.coefficients_m]}
+
+
 def _ramp_ranges(world: MeasuredWorld, name: str) -> list[tuple[float, float]]:
     ramps = [(float(s.x_start_m), float(s.x_end_m)) for s in world.segments if s.surface == RAMP_SURFACE]
     if not ramps:
@@ -308,6 +338,7 @@ def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Gen
 EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect_wft_lag,
                                 "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration,
                                 "tyre_enveloping": _effect_tyre_enveloping, "axle_mode": _effect_axle_mode,
+                                "tyre_runout": _effect_tyre_runout,
                                 "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction}
 
 
@@ -368,7 +399,8 @@ def record_run(cfg: dict, repeat: int, progress=None) -> tuple[pd.DataFrame, pd.
     true_start, _ = _start_mark(cfg, repeat)
     end = world.left_road.x_range[1] - float(w["end_margin_m"])
     series, meta = simulate_trailer(world.left_road, world.right_road, world.trailer, world.tyre, float(w["speed_kmh"]),
-                                    world.settings, true_start, end, world.left_track_y_m, progress=progress)
+                                    world.settings, true_start, end, world.left_track_y_m, progress=progress,
+                                    left_runout=world.left_runout, left_start_angle_rad=world.left_start_angle_rad)
     if not meta["stable"]:
         raise RuntimeError(f"the measured world's trailer run {run_id(cfg, repeat)} failed: {meta['message']}")
     for f in world.true_processors:
