@@ -156,3 +156,17 @@ def test_report_is_strict_json_and_tabulated():
     table = micro_table(back)
     assert {"baseline_refit", "flash_temperature", "rubber_warmup", "adhesion"} <= set(table["candidate"])
     assert table.loc[table["accepted"], "main_parameter"].iloc[0] == "warmup_length_mm"
+
+
+def test_a_candidate_needing_shifts_beyond_the_table_is_not_evaluated():
+    """The shift table holds its end value beyond its range: a state that asks for more is rejected with
+    the range it needed, not scored on clamped estimates; inside the range the candidate's own check holds."""
+    from roadtex.diagnosis.micro import LossScale
+
+    cases = micro.micro_cases(_records(), CFG, MODEL)
+    cand = LossScale(shift_range=(-4.0, 4.0))
+    params = {"loss_scale": 1.2, "loss_scale_se": 0.01, "master_shift_decades": 3.5, "loss_slope": 0.0,
+              "log10_reference_speed_m_s": -1.0, "at_grid_edge": False}
+    assert "beyond the table" in cand.check(cases, params)
+    assert cand.check(cases, {**params, "master_shift_decades": 1.0}) is None
+    assert "unphysical" in cand.check(cases, {**params, "master_shift_decades": 1.0, "loss_scale": 50.0})

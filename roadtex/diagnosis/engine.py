@@ -213,6 +213,9 @@ class Fixed(Candidate):
     def apply(self, case, params):
         return self.candidate.apply(case, params)
 
+    def update(self, case, params):
+        return self.candidate.update(case, params)
+
     def check(self, cases, params):
         return self.candidate.check(cases, params)
 

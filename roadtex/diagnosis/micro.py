@@ -253,14 +253,21 @@ def _temperature(case: Case, state: Mapping) -> np.ndarray:
     return r.T_after_C - (r.T_after_C - r.T_before_C) * np.exp(-case.meta["sliding_m"] / L)
 
 
-def _parts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
-    """The hysteresis estimate (before the loss scale) and the adhesion shape (per unit ``adhesion_mu``)."""
+def _shifts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
+    """The reduced-speed shift of the state's rubber at its temperatures, and the same relative to the
+    estimate's (the shift table's axis), decades."""
     r: MicroRecord = case.meta["record"]
     tg_model, ref = case.meta["model_tg_C"], case.meta["reference_C"]
     tg = tg_model if state["tg_C"] is None else state["tg_C"]
-    T = _temperature(case, state)
-    shift = _log10_aT(T, tg, ref) + state["master_shift_decades"]
-    hysteresis = r.table(shift - _log10_aT(r.T_estimate_C, tg_model, ref))
+    shift = _log10_aT(_temperature(case, state), tg, ref) + state["master_shift_decades"]
+    return shift, shift - _log10_aT(r.T_estimate_C, tg_model, ref)
+
+
+def _parts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
+    """The hysteresis estimate (before the loss scale) and the adhesion shape (per unit ``adhesion_mu``)."""
+    r: MicroRecord = case.meta["record"]
+    shift, table_shift = _shifts(case, state)
+    hysteresis = r.table(table_shift)
     if state["loss_slope"]:
         # A loss modulus steeper or flatter by n in log-log multiplies the estimate by about (v aT)^n.
         log_red = math.log10(case.meta["speed_m_s"]) + shift
@@ -370,6 +377,22 @@ class _MicroCandidate(Candidate):
         state = {**case.meta["state"], **self.state_change(case, params)}
         return dataclasses.replace(case, predicted=predict(case, state), meta={**case.meta, "state": state})
 
+    def check(self, cases, params):
+        # The estimate is tabulated at master-curve shifts of a finite range; beyond it the table holds
+        # its end value, so a prediction there is not the estimate's.
+        for c in cases:
+            state = {**c.meta["state"], **self.state_change(c, params)}
+            _, d = _shifts(c, state)
+            table = c.meta["record"].table
+            if table.clamped(d):
+                return (f"needs the estimate at master-curve shifts {float(np.min(d)):.2f}..{float(np.max(d)):.2f} "
+                        f"decades (case {c.case_id}), beyond the table's {table.delta[0]:g}..{table.delta[-1]:g}: "
+                        "not evaluated (widen diagnosis.micro.shift_range_decades)")
+        return self.own_check(cases, params)
+
+    def own_check(self, cases, params) -> str | None:
+        return None
+
 
 class LossScale(_MicroCandidate):
     """Baseline re-fit of the rubber the estimate used: its master curve's level (the loss modulus
@@ -417,7 +440,7 @@ class LossScale(_MicroCandidate):
         return {k: params[k] for k in ("loss_scale", "master_shift_decades", "loss_slope",
                                        "log10_reference_speed_m_s")}
 
-    def check(self, cases, params):
+    def own_check(self, cases, params):
         lo, hi = self.range
         s = params["loss_scale"]
         return None if lo <= s <= hi else f"unphysical: loss_scale = {s:.3g} outside [{lo:g}, {hi:g}]"
@@ -444,7 +467,7 @@ class FlashTemperature(_MicroCandidate):
         return {"tg_C": r["value"], "tg_C_se": r["se"], "at_grid_edge": r["at_edge"],
                 "model_tg_C": cases[0].meta["model_tg_C"]}
 
-    def check(self, cases, params):
+    def own_check(self, cases, params):
         if params["at_grid_edge"]:
             return f"Tg = {params['tg_C']:.3g} C at the edge of the searched range: not identified"
         return None
@@ -479,7 +502,7 @@ class RubberWarmup(_MicroCandidate):
         return {"warmup_length_mm": r["value_native"], "warmup_length_mm_se": r["se_native"],
                 "at_grid_edge": r["at_edge"], "mean_frame_difference_K": float(np.mean(deficits))}
 
-    def check(self, cases, params):
+    def own_check(self, cases, params):
         if params["at_grid_edge"]:
             return f"warm-up length {params['warmup_length_mm']:.3g} mm at the edge of the searched range"
         return None
@@ -517,7 +540,7 @@ class Adhesion(_MicroCandidate):
         return {"adhesion_mu": a, "adhesion_mu_se": se, "log10_peak_speed_m_s": float(self.grid[k]),
                 "width_decades": self.width, "mean_adhesion_mu": mean_term, "at_grid_edge": k in (0, self.grid.size - 1)}
 
-    def check(self, cases, params):
+    def own_check(self, cases, params):
         a = params["adhesion_mu"]
         if not 0 <= a <= self.max_mu:
             return f"unphysical: adhesion mu {a:.3g} outside [0, {self.max_mu:g}]"
@@ -547,7 +570,7 @@ class FineTexture(_MicroCandidate):
                       transform=lambda v: 10.0 ** v * 1e3)
         return {"lambda_min_mm": r["value_native"], "lambda_min_mm_se": r["se_native"], "at_grid_edge": r["at_edge"]}
 
-    def check(self, cases, params):
+    def own_check(self, cases, params):
         if params["at_grid_edge"]:
             return f"shortest wavelength {params['lambda_min_mm']:.3g} mm at the edge of the searched range"
         return None
