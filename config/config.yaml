@@ -241,6 +241,7 @@ diagnosis:
     runout_orders: [1, 2]
     runout_probe_mm: 0.5
     runout_max_mm: 3.0
+    runout_min_angle_spread_deg: 30.0
     axle_mode_frequencies_Hz: [6.0, 7.6, 9.5, 12.0, 15.1, 19.0, 24.0, 30.2, 38.0, 48.0]
     axle_mode_probe_masses_kg: [4.0, 12.0]
     axle_mode_damping_ratio: 0.05

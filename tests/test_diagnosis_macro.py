@@ -464,5 +464,24 @@ def test_wheel_runout_is_fitted_across_repeats_that_start_at_their_own_wheel_ang
     assert any(np.std(c.measured - cand.apply(c, fit_road)) > 5 for c in road if not c.training)
     with pytest.raises(ValueError, match="no wheel angle"):
         cand.fit([dataclasses.replace(cases[0], meta={"sensitivities": sens, "angle_offset_rad": None})])
-    assert sensitivity_runs({**CFG, "runout_orders": [1], "runout_probe_mm": 0.5}, SEGMENTS)["ro-1-sin"] == \
-        {"wheel_runout": [[0.0, 0.0005]]}
+    ro_cfg = {**CFG, "runout_orders": [1], "runout_probe_mm": 0.5, "runout_max_mm": 3.0,
+              "runout_min_angle_spread_deg": 30.0}
+    assert sensitivity_runs(ro_cfg, SEGMENTS)["ro-1-sin"] == {"wheel_runout": [[0.0, 0.0005]]}
+    # Repeats that start at one wheel angle cannot tell a run-out from the road.
+    same = [dataclasses.replace(c, meta={**c.meta, "angle_offset_rad": 0.4 + 0.01 * k}) for k, c in enumerate(cases)]
+    assert "not told from a road feature" in cand.check(same, cand.fit(same))
+
+
+def test_candidate_settings_the_runs_would_waste_are_refused_when_the_runs_are_planned():
+    base = {**CFG, "axle_mode_frequencies_Hz": [8.0, 12.0, 18.0], "axle_mode_probe_masses_kg": [4.0, 12.0],
+            "axle_mode_damping_ratio": 0.05, "axle_mode_max_mass_kg": 15.0}
+    trailer = {"unsprung_mass_kg": 50.0, "wheel_mass_kg": 32.0}
+    assert len(sensitivity_runs(base, SEGMENTS, trailer)) > 6
+    with pytest.raises(ValueError, match="hub's own mass"):
+        sensitivity_runs({**base, "axle_mode_max_mass_kg": 20.0}, SEGMENTS, trailer)
+    with pytest.raises(ValueError, match="one run name"):
+        sensitivity_runs({**base, "axle_mode_frequencies_Hz": [8.0, 12.0, 12.0000001]}, SEGMENTS)
+    with pytest.raises(ValueError, match="at least three"):
+        sensitivity_runs({**base, "axle_mode_frequencies_Hz": [8.0, 12.0]}, SEGMENTS)
+    with pytest.raises(ValueError, match="bracket 1"):
+        sensitivity_runs({**CFG, "enveloping_probe_factor": 2.0, "enveloping_factor_range": [1.2, 5.0]}, SEGMENTS)

@@ -63,7 +63,7 @@ ENVELOPING_RUNS = ("env-up", "env-down")
 _SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode", "wheel_runout")
 
 
-def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
+def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping | None = None) -> dict[str, dict]:
     """Every sensitivity run of the macro diagnosis: name -> extension (as a dict).
 
     Parameters
@@ -72,7 +72,17 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
         ``config["diagnosis"]["macro"]``.
     segments : sequence of mapping
         The trailer section's segments (campaign manifest).
+    trailer : mapping, optional
+        ``config["vehicle"]["trailer"]``: with it the axle mode's masses are
+        checked against the hub's.
+
+    Raises
+    ------
+    ValueError
+        For a configuration the candidates would reject only after the runs
+        (the workflow calls this when it is parsed).
     """
+    _check_candidate_config(cfg, trailer)
     out = {}
     for param, factor in cfg["tyre_sensitivities"].items():
         out[f"tyre-{param}"] = {"tyre_factors": {param: float(factor)}}
@@ -105,8 +115,30 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dic
     return out
 
 
+def _check_candidate_config(cfg: Mapping, trailer: Mapping | None) -> None:
+    """Build the configured candidates whose settings they check themselves, and what they cannot check."""
+    if cfg.get("enveloping_probe_factor") is not None:
+        TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"])
+    if cfg.get("runout_orders"):
+        _wheel_runout(cfg)
+    freqs = cfg.get("axle_mode_frequencies_Hz") or []
+    if freqs:
+        mode = _axle_mode(cfg)
+        names = [mode_run(f, m) for f in freqs for m in cfg["axle_mode_probe_masses_kg"]]
+        if len(set(names)) != len(names):
+            raise ValueError(f"axle_mode_frequencies_Hz: two frequencies give one run name ({names}); "
+                             "make them differ in their first six digits")
+        if trailer is not None:
+            hub = float(trailer["unsprung_mass_kg"]) - float(trailer["wheel_mass_kg"])
+            heavy = max(max(mode.masses), mode.max_mass)
+            if not heavy < hub:
+                raise ValueError(f"axle_mode_probe_masses_kg and axle_mode_max_mass_kg must stay under the hub's "
+                                 f"own mass (vehicle.trailer unsprung_mass_kg - wheel_mass_kg = {hub:g} kg), "
+                                 f"got {heavy:g} kg")
+
+
 def mode_run(frequency_Hz: float, mass_kg: float) -> str:
-    """The name of an axle-mode sensitivity run: ``mode-<f>Hz-<m>kg``, ``ro-<k>-cos`` and ``ro-<k>-sin``."""
+    """The name of an axle-mode sensitivity run: ``mode-<f>Hz-<m>kg``."""
     return f"mode-{float(frequency_Hz):g}Hz-{float(mass_kg):g}kg"
 
 
@@ -312,8 +344,9 @@ class WheelRunout(LinearisedCause):
     wheel angle cannot be rotated: the candidate then fails to fit.
     """
 
-    def __init__(self, orders: Sequence[int], probe_mm: float, max_mm: float):
+    def __init__(self, orders: Sequence[int], probe_mm: float, max_mm: float, min_angle_spread_deg: float = 30.0):
         self.orders = [int(k) for k in orders]
+        self.min_spread = float(min_angle_spread_deg)
         params = [f"ro-{k}-{part}" for k in self.orders for part in ("cos", "sin")]
         self.probe = float(probe_mm) * 1e-3
         bound = float(max_mm) * 1e-3 / self.probe
@@ -336,6 +369,17 @@ class WheelRunout(LinearisedCause):
             raise ValueError(f"case {case.case_id} has no run-out sensitivity {err}") from err
         return np.column_stack(cols)
 
+    def check(self, cases, params):
+        # Repeats that start at one wheel angle see a run-out where they see the road: the fit is then
+        # a road feature over less than a turn, not a tyre. Spread: 2 arccos of the mean resultant of
+        # the start angles (for two repeats, their difference).
+        d = np.array([c.meta.get("angle_offset_rad") for c in cases], dtype=np.float64)
+        spread = math.degrees(2 * math.acos(min(1.0, abs(np.mean(np.exp(1j * d)))))) if d.size else 0.0
+        if not spread >= self.min_spread:
+            return (f"the training repeats start within {spread:.3g} deg of one wheel angle (needs "
+                    f"{self.min_spread:g}): a run-out is not told from a road feature")
+        return super().check(cases, params)
+
     def physical(self, params) -> dict:
         out = {"coefficients_m": []}
         for k in self.orders:
@@ -355,7 +399,8 @@ class WheelRunout(LinearisedCause):
 
 
 def _wheel_runout(cfg) -> WheelRunout:
-    return WheelRunout(cfg["runout_orders"], cfg["runout_probe_mm"], cfg["runout_max_mm"])
+    return WheelRunout(cfg["runout_orders"], cfg["runout_probe_mm"], cfg["runout_max_mm"],
+                       cfg["runout_min_angle_spread_deg"])
 
 
 def _axle_mode(cfg) -> AxleMode:

@@ -18,7 +18,8 @@ MACRO_NOTE = (
     "tyre (mis-calibration); the best passing one is accepted and the search repeats. Region errors are "
     "inside the candidate's surface. main_parameter is the cause's physical parameter: tyre factors, a "
     "friction coefficient, the rms height of the fitted ramp profile (mm), a sensor gain, a cross-talk "
-    "coefficient or the belt's bending-stiffness factor (enveloping); value_se is its "
+    "coefficient, the belt's bending-stiffness factor (enveloping), an axle mode's frequency or the order-1 "
+    "run-out (mm); value_se is its "
     "least-squares standard error inflated for the correlation of residual and regressor along the run "
     "(Bartlett). The after-errors are "
     "linearised (sensitivity runs); Table 4's extended columns re-simulate. The held-out repeats were not "
@@ -44,6 +45,11 @@ def _main(name: str, phys: Mapping) -> tuple[str, float | None, float | None]:
         return "coefficient", phys["coefficient"], phys["coefficient_se"]
     if name == "tyre_enveloping":
         return f"{phys['parameter']} factor", phys["factor"], phys["factor_se"]
+    if name == "axle_mode":
+        return (f"frequency_Hz (modal mass {phys['mass_kg']:.3g} +- {phys['mass_kg_se']:.2g} kg)",
+                phys["frequency_Hz"], None)
+    if name == "wheel_runout":
+        return "order1_mm", phys.get("order1_mm"), phys.get("order1_mm_se")
     return "", None, None
 
 

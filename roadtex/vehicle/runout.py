@@ -13,8 +13,10 @@ tyre whose centre is lowered by ``dr`` along the wheel's radial plane
 (:class:`RunoutTyre`): the contact sees a larger radius as a road raised by as
 much. What that leaves out: the rolling-radius change along the patch (a
 longitudinal force variation of order ``dr / r`` of the slip stiffness times
-the speed's share, small when free rolling) and the moments' arm change
-(``dr`` times the force, under 1 N m for a millimetre).
+the speed's share, small when free rolling) and, in the transducer's moments,
+the arm change (the inner tyre reports them about the lowered centre: ``dr``
+times Fx or Fy, under 0.1 N m per millimetre; the moment applied to the wheel
+is moved back to its centre).
 """
 
 from __future__ import annotations
@@ -73,20 +75,30 @@ def _radial_up(rotation) -> np.ndarray:
 class RunoutTyre:
     """A tyre (the vehicles' step interface, :mod:`roadtex.vehicle.contact`) with a radial run-out.
 
-    The wheel angle is integrated from the spin rate the vehicle passes, as
-    pybullet integrates the joint (semi-implicit Euler: the angle after a step
-    is the angle before it plus the step times the new rate), from
-    ``start_angle_rad``, the wheel joint's angle at the first step. Each step
-    the inner tyre gets the centre lowered by ``dr`` at the mid-step angle
+    The wheel angle is integrated from the spin rate the vehicle passes with
+    pybullet's semi-implicit Euler step (the angle after a step is the angle
+    before it plus the step times the new rate), from ``start_angle_rad``, the
+    wheel joint's angle at the first step. The rate is the wheel's absolute
+    spin, so the angle also carries the body's pitch (milliradians over a run:
+    a negligible phase error against the joint angle the encoder logs). Each
+    step the inner tyre gets the centre lowered by ``dr`` at the mid-step angle
     (the vehicles pass the mid-step position) and the centre's velocity less
     ``d(dr)/dt``; the moment it returns is moved back to the wheel centre.
+    One wrapper serves one run: :meth:`settle` (the vehicles call it at the
+    start of a run) restarts the angle.
     """
 
     def __init__(self, tyre, runout: RadialRunout, start_angle_rad: float = 0.0):
         self.tyre, self.runout = tyre, runout
         self.radius_m = tyre.radius_m
-        self._theta = float(start_angle_rad)
+        self._start = self._theta = float(start_angle_rad)
         self._started = False
+
+    def __getattr__(self, name):
+        # settle only where the inner tyre has it: the vehicles test for it with hasattr.
+        if name == "settle" and hasattr(self.tyre, "settle"):
+            return self._settle
+        raise AttributeError(name)
 
     @property
     def last(self):
@@ -101,7 +113,8 @@ class RunoutTyre:
         torque = np.asarray(f.torque_world_Nm) + np.cross(shift, np.asarray(f.force_world_N))
         return ContactForces(np.asarray(f.force_world_N), torque, f.fz_N, f.in_contact)
 
-    def settle(self, position_m, rotation) -> ContactForces:
+    def _settle(self, position_m, rotation) -> ContactForces:
+        self._theta, self._started = self._start, False
         pos, _ = self._shifted(position_m, rotation, self._theta)
         return self._back(self.tyre.settle(pos, rotation), pos - np.asarray(position_m, dtype=np.float64))
 

@@ -249,6 +249,10 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
         tyres["left"] = RunoutTyre(tyres["left"], left_runout, left_start_angle_rad)
     ys = {"left": left_track_y_m, "right": left_track_y_m - params.track_m}
     ground = {w: float(_road(tyres[w]).height(np.array([start_x_m]), np.array([ys[w]]))[0]) for w in WHEELS}
+    if left_runout is not None:
+        # Start where the rolling wheel would be: lifted by its radius change at the start angle
+        # (placed as round, the tyre would start with that much extra deflection and ring).
+        ground["left"] += float(left_runout.radius_change_m(left_start_angle_rad))
     duration = (end_x_m - start_x_m) / v
     wall = time.perf_counter()
     with Trailer(params, tyres, tyre_params.vertical_stiffness_N_per_m, start_x_m, left_track_y_m, ground) as tr:

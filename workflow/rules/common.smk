@@ -608,7 +608,7 @@ def _macro_plan():
             f"roads {vehicle_roads('trailer')}"
         )
     try:
-        runs = _sensitivity_runs(DIAG_MACRO, _trailer_segments())
+        runs = _sensitivity_runs(DIAG_MACRO, _trailer_segments(), VEHICLE["trailer"])
     except ValueError as err:
         raise WorkflowError(f"config diagnosis.macro: {err}")
     speed = _fmt_mm(VEHICLE["study"]["trailer_speed_kmh"])

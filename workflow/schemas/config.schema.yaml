@@ -661,11 +661,14 @@ properties:
             uniqueItems: true
             default: [1, 2]
             description: "Wheel orders of the run-out candidate (the measured tyre out of round, against the logged wheel angle); two sensitivity runs each (ro-<k>-cos, ro-<k>-sin). Empty: no run-out candidate."
-          runout_probe_mm: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "Amplitude of the run-out sensitivity runs."}
-          runout_max_mm: {type: number, exclusiveMinimum: 0, maximum: 5, default: 3.0, description: "A fitted run-out coefficient beyond this is not a tyre out of round: the candidate is then rejected."}
+          runout_probe_mm: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 5, default: 0.5, description: "Amplitude of the run-out sensitivity runs."}
+          runout_max_mm: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 5, default: 3.0, description: "A fitted run-out coefficient beyond this is not a tyre out of round: the candidate is then rejected."}
+          runout_min_angle_spread_deg: {type: number, minimum: 0, maximum: 360, default: 30.0, description: "The training repeats' start angles must spread over at least this (2 arccos of their mean resultant; for two repeats, their difference), or a run-out is not told from a road feature and the candidate is rejected."}
           axle_mode_frequencies_Hz:
             type: array
             items: {type: number, exclusiveMinimum: 0}
+            anyOf: [{maxItems: 0}, {minItems: 3}]
+            uniqueItems: true
             default: [6.0, 7.6, 9.5, 12.0, 15.1, 19.0, 24.0, 30.2, 38.0, 48.0]
             description: "Frequencies of the axle-mode candidate's grid (a structural mode: a modal mass on a spring to each hub); two sensitivity runs each (mode-<f>Hz-<m>kg). At least three, or empty: no axle-mode candidate."
           axle_mode_probe_masses_kg:

@@ -51,7 +51,7 @@ _FLOOR_HALF_WIDTH_M = 0.2
 # The level extension before the section and after it, covered by the floor grid.
 _FLOOR_MARGIN_M = 0.5
 # Child seeds of a repeat, in order (adding one later leaves the others unchanged).
-_SEED_STREAMS = ("track", "start_mark", "sensor", "effects")
+_SEED_STREAMS = ("track", "start_mark", "sensor", "effects", "wheel_angle")
 
 
 def run_id(cfg: dict, repeat: int) -> str:
@@ -128,7 +128,7 @@ class MeasuredWorld:
     left_runout : RadialRunout or None
         The left (measured) tyre's radial run-out against its wheel angle.
     left_start_angle_rad : float
-        The left wheel's angle at the first sample (the encoder's reading).
+        The left wheel's angle at the first sample (the encoder's reading), drawn per repeat.
     """
 
     left_road: RoadSurface
@@ -248,7 +248,7 @@ def _effect_axle_mode(world: MeasuredWorld, params: dict, rng: np.random.Generat
 def _effect_tyre_runout(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
     """The measured wheel's tyre is out of round: ``order<k>_mm`` amplitudes at wheel orders 1 and 2,
     phases ``phase<k>_deg`` against the encoder's angle (drawn from the campaign seed if not given: the
-    same tyre in every repeat). Every repeat starts at its own wheel angle, drawn here."""
+    same tyre in every repeat). Every repeat starts at its own wheel angle (:func:`measured_world`)."""
     amps, phases = [], []
     shape = np.random.default_rng(np.random.SeedSequence([int(world.seed), 0x52554E]))
     drawn = shape.uniform(0.0, 360.0, 2)
@@ -261,7 +261,6 @@ def _effect_tyre_runout(world: MeasuredWorld, params: dict, rng: np.random.Gener
     if not any(amps):
         raise ValueError("effect tyre_runout: give order1_mm or order2_mm (> 0)")
     world.left_runout = RadialRunout.from_orders(amps, phases)
-    world.left_start_angle_rad = float(rng.uniform(0.0, 2 * math.pi))
     return {"order1_mm": amps[0] * 1e3, "order2_mm": amps[1] * 1e3,
             "phase1_deg": math.degrees(phases[0]), "phase2_deg": math.degrees(phases[1]),
             "start_angle_rad": world.left_start_angle_rad,
@@ -388,6 +387,9 @@ def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
     settings = SimulationSettings(output_rate_Hz=float(w["simulation_rate_Hz"]))
     world = MeasuredWorld(left, right, trailer, tyre, settings, WftSensorSpec.from_config(w["sensor"]), left_y,
                           segments, int(cfg["seed"]))
+    # A run starts wherever the wheel happens to stand: a round tyre does not care, one out of round does
+    # (and drawing it for every world keeps the encoder's start from telling whether a run-out is hidden).
+    world.left_start_angle_rad = float(rngs["wheel_angle"].uniform(0.0, 2 * math.pi))
     applied = apply_effects(world, list(w.get("effects", [])), rngs["effects"])
     return world, applied
 
@@ -423,7 +425,8 @@ def write_run(cfg: dict, repeat: int, out: Path, progress=None) -> None:
     series.to_parquet(truth / f"{rid}.parquet", index=False)
     (truth / f"{rid}.json").write_text(json.dumps({
         "run": rid, "true_axle_start_x_m": true_start, "reported_start_mark_m": mark,
-        "left_track_y_m": world.left_track_y_m, "effects": applied,
+        "left_track_y_m": world.left_track_y_m, "left_start_angle_rad": world.left_start_angle_rad,
+        "effects": applied,
         "simulation": {k: v for k, v in meta.items() if k not in ("vehicle_parameters", "tyre_parameters")},
         "trailer": dataclasses.asdict(world.trailer), "tyre": dataclasses.asdict(world.tyre),
     }, indent=2, sort_keys=True, default=float))
