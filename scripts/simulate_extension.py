@@ -1,11 +1,9 @@
 """Rules diagnosis_sensitivity and simulate_extended: the trailer's baseline run with a model extension.
 
-A sensitivity run takes its extension from the rule's params; the extended run
-from the macro diagnosis (its accepted causes), with the accepted sensor gains
-applied to the measured wheel's channels (docs/diagnosis.md).
+A sensitivity run takes its extension from the rule's params; the extended run from the macro
+diagnosis, with its sensor gains on the measured wheel's channels (docs/diagnosis.md).
 """
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -25,15 +23,11 @@ with log_to(snakemake.log[0]) as log:
     else:  # a sensitivity run: the extension from the rule, no sensor model
         report = {"extension": p.extension, "sensor_gains": {}, "sensor_crosstalk": {}}
     ext = ModelExtension.from_dict(report["extension"], f"{getattr(inp, 'diagnosis', 'sensitivity run')}: extension")
-    omitted = {}
-    if "diagnosis" in inp.keys() and ext.wheel_runout:
-        # The run-out acts at each repeat's own wheel angle; one extended run has one (docs/diagnosis.md).
-        omitted["wheel_runout"] = ext.wheel_runout
-        ext = dataclasses.replace(ext, wheel_runout=[])
-        log.warning("the accepted run-out is not re-simulated: each held-out repeat starts at its own wheel angle")
+    # One run has one wheel start angle: an accepted run-out is left out of the extended run and reported.
+    ext, omitted = ext.for_one_run() if "diagnosis" in inp.keys() else (ext, {})
     gains, crosstalk = report["sensor_gains"], report["sensor_crosstalk"]
-    log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s", p.section, p.res,
-             p.speed_kmh, p.tyre, ext.as_dict(), gains)
+    log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s, not simulated %s",
+             p.section, p.res, p.speed_kmh, p.tyre, ext.as_dict(), gains, omitted)
     series, meta = run_from_config("trailer", load_npz(inp.grid), segments, p.vehicle, p.speed_kmh, p.tyre,
                                    extension=ext)
     if not meta["stable"]:

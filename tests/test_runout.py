@@ -80,3 +80,15 @@ def test_the_trailer_on_an_out_of_round_tyre_at_walking_pace_rides_up_on_it():
     load, *_ = np.linalg.lstsq(a, (r.wft["left"][:, 2] - o.wft["left"][:, 2])[keep], rcond=None)
     held = p.spring_N_per_m * tp.vertical_stiffness_N_per_m / (p.spring_N_per_m + tp.vertical_stiffness_N_per_m)
     assert np.hypot(*load) < 0.2 * held * 1e-3, (load, held * 1e-3)
+
+
+def test_one_extended_run_leaves_the_run_out_out_and_says_so():
+    from roadtex.vehicle.extension import ModelExtension
+
+    ext = ModelExtension.from_dict({"tyre_factors": {"vertical_stiffness_N_per_m": 1.1},
+                                    "wheel_runout": [[1e-3, 0.0], [0.0, 2e-4]]})
+    one, omitted = ext.for_one_run()
+    assert one.wheel_runout == [] and one.tyre_factors == ext.tyre_factors
+    assert omitted == {"wheel_runout": [[1e-3, 0.0], [0.0, 2e-4]]}
+    assert ModelExtension().for_one_run() == (ModelExtension(), {})
+    assert ext.runout().amplitudes_m() == pytest.approx([1e-3, 2e-4])

@@ -153,6 +153,17 @@ class ModelExtension:
         return not (self.tyre_factors or self.surface_mu or self.segment_harmonics or self.axle_mode
                     or self.wheel_runout)
 
+    def for_one_run(self) -> tuple[ModelExtension, dict]:
+        """The extension one run can represent against every measured repeat, and what it leaves out.
+
+        A run-out acts at each repeat's own start angle of the wheel; one
+        run has one, so it is left out (and reported) when the extension is
+        re-simulated once for all repeats.
+        """
+        if not self.wheel_runout:
+            return self, {}
+        return dataclasses.replace(self, wheel_runout=[]), {"wheel_runout": self.wheel_runout}
+
     def runout(self) -> RadialRunout | None:
         """The measured wheel's run-out, or None."""
         return RadialRunout(tuple(tuple(c) for c in self.wheel_runout)) if self.wheel_runout else None
