@@ -11,7 +11,8 @@ sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
 belt 2.5-4 times as stiff in bending (``tyre_enveloping``), or an axle mode of 9-18 Hz
 with a modal mass of 5-10 kg (``axle_mode``), or a tyre 0.7-1.5 mm out of round at wheel
 order 1 and up to 0.4 mm at order 2 (``tyre_runout``); the last two towed at 15 km/h after a
-3 m lead-in (their own site, with the study's axle-mode grid: at 5 km/h the block barely
+3 m lead-in (their own site, with the study's axle-mode grid and run-out candidate, which
+the 5 km/h site leaves out: at 5 km/h the block barely
 excites a mode and a run-out mostly lifts the wheel). The measured world is the test config's
 short block (roadtex/site/trials.py: the model is the block's true geometry,
 so a null case differs from the model by noise, track and start only), four
@@ -172,7 +173,7 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
                 camp15["wft"]["speed_kmh"], camp15["wft"]["start_x_m"] = 15.0, -3.0
                 study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["diagnosis"]["macro"]
                 fast = trial_site(camp15, full["vehicle"], full["diagnosis"], seed=424242,
-                                  macro={k2: v for k2, v in study.items() if k2.startswith("axle_mode_")})
+                                  macro={k2: v for k2, v in study.items() if k2.startswith(("axle_mode_", "runout_"))})
                 setup_s += time.perf_counter() - t0
             here = fast
         # Each case has its own repeats (noise, tracks, start marks) over the same block.

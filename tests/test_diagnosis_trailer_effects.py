@@ -33,7 +33,8 @@ def site():
 
 @pytest.fixture(scope="module")
 def fast_site():
-    """The test block towed at 15 km/h after a 3 m lead-in on the floor, with the study's axle-mode grid.
+    """The test block towed at 15 km/h after a 3 m lead-in on the floor, with the study's axle-mode grid and
+    run-out candidate.
     At 5 km/h the joints barely excite a mode of tens of hertz (a 12 Hz, 8 kg mode moves the held-out Fz
     error by 0.09 points) and a run-out mostly lifts the wheel against the soft suspension (1 mm: 10 N rms
     against 20-45 N of residual); over the short lead-in the wheel turns half a revolution."""
@@ -41,7 +42,7 @@ def fast_site():
     full = merged_config(study, yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
     camp["wft"]["speed_kmh"], camp["wft"]["start_x_m"] = 15.0, -3.0
-    grid = {k: v for k, v in study["diagnosis"]["macro"].items() if k.startswith("axle_mode_")}
+    grid = {k: v for k, v in study["diagnosis"]["macro"].items() if k.startswith(("axle_mode_", "runout_"))}
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=grid)
 
 

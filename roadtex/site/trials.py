@@ -34,12 +34,12 @@ __all__ = ["TRIAL_OVERRIDES", "TrialSite", "merged_config", "trial_macro_config"
 
 #: What a trial changes in the study's ``diagnosis.macro``: the two channels the effects act on, a
 #: ramp of the short block takes four half-sine terms (107 mm at 213 mm), the tyre re-fit on the
-#: stiffness (the effect the trials hide), the enveloping and run-out candidates on (the test study's config
-#: turns them off to save sensitivity jobs; the trials hide those effects). The axle-mode grid (20 runs)
-#: only where a trial asks for it (``macro`` of :func:`trial_site`).
+#: stiffness (the effect the trials hide), the enveloping candidate on (the test study's config turns it off
+#: to save sensitivity jobs; the trials hide enveloping). The run-out and axle-mode candidates (4 and 20
+#: runs) only where a trial asks for them (``macro`` of :func:`trial_site`).
 TRIAL_OVERRIDES = {"channels": ["fz_N", "fy_N"], "profile_terms": 4,
                    "tyre_sensitivities": {"vertical_stiffness_N_per_m": 1.1}, "enveloping_probe_factor": 2.0,
-                   "runout_orders": [1, 2], "axle_mode_frequencies_Hz": []}
+                   "runout_orders": [], "axle_mode_frequencies_Hz": []}
 
 
 def merged_config(base: dict, *overrides: dict) -> dict:
