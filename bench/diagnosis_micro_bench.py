@@ -72,7 +72,7 @@ def draw_case(k: int, model_tg_C: float) -> dict:
 
 def run_case(trial: MicroTrial, case: dict) -> dict:
     t0 = time.perf_counter()
-    records = trial.records(case["effects"], case["seed"])
+    records, truth = trial.run(case["effects"], case["seed"])
     report, _ = run_micro_diagnosis(records, TRIAL_DIAGNOSIS, trial.model, z=2.33, min_gain_pct=0.2, max_causes=4)
     accepted = [v["name"] for v in report["accepted"]]
     named = [n for n in accepted if n in NAMED]
@@ -93,7 +93,7 @@ def run_case(trial: MicroTrial, case: dict) -> dict:
             errors.append(abs(v["params"]["warmup_length_mm"] / true - 1.0))
         if v["name"] == "adhesion":
             train = set(SPEEDS[::2])
-            seen = float(np.mean([a for (d, s), a in trial.truth_adhesion.items() if s in train]))
+            seen = float(np.mean([a for (d, s), a in truth["adhesion"].items() if s in train]))
             row["mean_adhesion_mu"] = v["params"]["mean_adhesion_mu"]
             row["true_mean_adhesion_mu"] = seen
             if seen > 0:

@@ -38,8 +38,10 @@ def trial():
     return MicroTrial(site[line.section], line, spec, (2e-3, 3e-3), SPEEDS)
 
 
-def _diagnose(trial, effects, seed):
-    records = trial.records(effects, seed)
+def _diagnose(trial, effects, seed, truth=None):
+    records, seen = trial.run(effects, seed)
+    if truth is not None:
+        truth.update(seen)
     report, _ = run_micro_diagnosis(records, TRIAL_DIAGNOSIS, trial.model, z=2.33, min_gain_pct=0.2, max_causes=4)
     return report
 
@@ -57,12 +59,13 @@ def test_adhesion_is_named_first_with_its_size(trial):
     rng = np.random.default_rng(11)
     mu = float(rng.uniform(0.1, 0.3))
     peak = float(rng.uniform(-3.5, -2.5))
-    report = _diagnose(trial, [{"name": "adhesion", "mu": mu, "log10_peak_speed_m_s": peak}], seed=2)
+    truth = {}
+    report = _diagnose(trial, [{"name": "adhesion", "mu": mu, "log10_peak_speed_m_s": peak}], seed=2, truth=truth)
     first = report["accepted"][0]
     assert first["name"] == "adhesion"
     # The term the training runs' sliding contact saw, at their own temperatures (the trial's truth).
     train = SPEEDS[::2]
-    seen = np.mean([a for (d, v), a in trial.truth_adhesion.items() if v in train])
+    seen = np.mean([a for (d, v), a in truth["adhesion"].items() if v in train])
     assert first["params"]["mean_adhesion_mu"] == pytest.approx(seen, rel=0.25)
     assert report["error_after_pct"] < report["error_before_pct"] / 3
 

@@ -78,8 +78,6 @@ class MicroTrial:
         self.spec = dataclasses.replace(self.spec, speeds_m_min=tuple(float(v) for v in self.speeds_m_min))
         self._surface = ft.DragSurface.prepare(self.section, self.line, self.spec)
         self._loads: dict = {}
-        #: ``(displacement_m, speed) -> mean adhesion term`` of the last :meth:`records` (truth, for tests).
-        self.truth_adhesion: dict = {}
 
     def _loaded(self, spec: ft.DragTestSpec, d: float) -> ft.LoadedDrag:
         # Tg and the warm-up deficit shape the friction table; every other effect is a run-time field.
@@ -109,7 +107,13 @@ class MicroTrial:
 
     def records(self, effects: Sequence[Mapping], seed: int, resolved_m: float | None = None,
                 fine_cfg: Mapping | None = None) -> list[MicroRecord]:
-        """Every run of the world with ``effects``, processed, against the model's table.
+        """Every run of the world with ``effects``, processed, against the model's table (:meth:`run`)."""
+        return self.run(effects, seed, resolved_m, fine_cfg)[0]
+
+    def run(self, effects: Sequence[Mapping], seed: int, resolved_m: float | None = None,
+            fine_cfg: Mapping | None = None) -> tuple[list[MicroRecord], dict]:
+        """Every run of the world with ``effects``, processed, against the model's table, and the truth:
+        ``{"adhesion": {(displacement_m, speed_m_min): mean adhesion term its sliding contact saw}}``.
 
         With ``resolved_m`` the model sees the texture only down to that
         wavelength (a scanner's resolution: the hidden effect is the texture
@@ -118,7 +122,7 @@ class MicroTrial:
         ``from_steps * resolved_m / 2``.
         """
         world = self.world(effects)
-        self.truth_adhesion = {}
+        truth_adhesion = {}
         grid = position_grid(self.line.x_start_m, self.line.x_end_m, DRAG_STEP_M)
         deltas = np.arange(-12, 13) * 0.25
         records = []
@@ -145,7 +149,7 @@ class MicroTrial:
                 # The adhesion term the run's sliding contact saw, at its own temperatures (truth).
                 moving = res.truth["stuck"].to_numpy() == 0
                 T = res.truth["temperature_C"].to_numpy()[moving]
-                self.truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
+                truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
                                                                           + world.log10_aT(T))))
             positions, _ = surface_experiment(logs, grid)
             x = model_load.x_station_m
@@ -161,7 +165,7 @@ class MicroTrial:
                     fine = ShiftTable(fine_nodes(fine_cfg), np.vstack([fl.mu(x, lv) / base for fl in fine_loads]))
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
                                            T_before, T_after, fine))
-        return records
+        return records, {"adhesion": truth_adhesion}
 
     @property
     def model(self) -> dict:
