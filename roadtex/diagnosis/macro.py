@@ -118,7 +118,7 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
 def _check_candidate_config(cfg: Mapping, trailer: Mapping | None) -> None:
     """Build the configured candidates whose settings they check themselves, and what they cannot check."""
     if cfg.get("enveloping_probe_factor") is not None:
-        TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"])
+        _enveloping(cfg)
     if cfg.get("runout_orders"):
         _wheel_runout(cfg)
     freqs = cfg.get("axle_mode_frequencies_Hz") or []
@@ -381,7 +381,8 @@ class WheelRunout(LinearisedCause):
         return super().check(cases, params)
 
     def physical(self, params) -> dict:
-        out = {"coefficients_m": []}
+        # The extension lists orders from 1: an order not fitted stays round.
+        out = {"coefficients_m": [[0.0, 0.0] for _ in range(max(self.orders))]}
         for k in self.orders:
             a, b = params[f"ro-{k}-cos"] * self.probe, params[f"ro-{k}-sin"] * self.probe
             sa, sb = params[f"ro-{k}-cos_se"] * self.probe, params[f"ro-{k}-sin_se"] * self.probe
@@ -389,13 +390,12 @@ class WheelRunout(LinearisedCause):
             out[f"order{k}_mm"] = amp * 1e3
             out[f"order{k}_mm_se"] = (math.hypot(a * sa, b * sb) / amp if amp > 0 else math.hypot(sa, sb)) * 1e3
             out[f"phase{k}_deg"] = math.degrees(math.atan2(b, a)) % 360.0
-            out["coefficients_m"].append([a, b])
-        # Orders below the first fitted stay round (the extension lists orders from 1).
-        full = [[0.0, 0.0] for _ in range(max(self.orders))]
-        for k, c in zip(self.orders, out["coefficients_m"]):
-            full[k - 1] = c
-        out["coefficients_m"] = full
+            out["coefficients_m"][k - 1] = [a, b]
         return out
+
+
+def _enveloping(cfg) -> TyreEnveloping:
+    return TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"])
 
 
 def _wheel_runout(cfg) -> WheelRunout:
@@ -453,7 +453,7 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
     if cfg.get("runout_orders"):
         cands.append(_wheel_runout(cfg))
     if all(n in runs for n in ENVELOPING_RUNS):
-        cands.append(TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]))
+        cands.append(_enveloping(cfg))
     return cands, baseline
 
 
@@ -510,7 +510,7 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
         out["coefficients_m"] = coeffs
         out["rms_mm"] = math.sqrt(mean_square / length) * 1e3 if length > 0 else float("nan")
     elif name == "tyre_enveloping":
-        f, se = TyreEnveloping(cfg["enveloping_probe_factor"], cfg["enveloping_factor_range"]).factor(p)
+        f, se = _enveloping(cfg).factor(p)
         out = {"parameter": ENVELOPING_PARAMETER, "factor": f, "factor_se": se,
                "bending_length_factor": f ** 0.25}
     elif name == "axle_mode":

@@ -104,6 +104,11 @@ class RunoutTyre:
     def last(self):
         return getattr(self.tyre, "last", None)
 
+    @property
+    def road(self):
+        """The inner tyre's prepared road (the run reports its lookups)."""
+        return self.tyre.road
+
     def _shifted(self, position, rotation, theta):
         up = _radial_up(rotation)
         return np.asarray(position, dtype=np.float64) - float(self.runout.radius_change_m(theta)) * up, up

@@ -248,7 +248,7 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
     if left_runout is not None:
         tyres["left"] = RunoutTyre(tyres["left"], left_runout, left_start_angle_rad)
     ys = {"left": left_track_y_m, "right": left_track_y_m - params.track_m}
-    ground = {w: float(_road(tyres[w]).height(np.array([start_x_m]), np.array([ys[w]]))[0]) for w in WHEELS}
+    ground = {w: float(tyres[w].road.height(np.array([start_x_m]), np.array([ys[w]]))[0]) for w in WHEELS}
     if left_runout is not None:
         # Start where the rolling wheel would be: lifted by its radius change at the start angle
         # (placed as round, the tyre would start with that much extra deflection and ring).
@@ -269,17 +269,12 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
         output_rate_Hz=settings.output_rate_Hz, simulated_time_s=simulated, wall_time_s=wall,
         real_time_factor=simulated / wall if wall > 0 else None,
         no_contact_fraction=_contact_report(run.in_contact, n_sub), track_y_m=float(left_track_y_m),
-        out_of_grid_fraction={w: float(_road(tyres[w]).out_of_grid_queries / max(_road(tyres[w]).queries, 1))
+        out_of_grid_fraction={w: float(tyres[w].road.out_of_grid_queries / max(tyres[w].road.queries, 1))
                               for w in WHEELS},
         left_runout_m=None if left_runout is None else [list(c) for c in left_runout.coefficients_m],
         left_start_angle_rad=float(left_start_angle_rad),
         vehicle_parameters=dataclasses.asdict(params), tyre_parameters=dataclasses.asdict(tyre_params))
     return series, meta
-
-
-def _road(tyre):
-    """The prepared road of a tyre on the vehicles' interface (through a run-out wrapper)."""
-    return tyre.tyre.road if isinstance(tyre, RunoutTyre) else tyre.road
 
 
 def flat_track(z_m: float, start_x_m: float, end_x_m: float, y_m: float) -> RoadSurface:
