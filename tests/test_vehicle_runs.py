@@ -180,3 +180,36 @@ def test_on_the_true_road_the_pipeline_trailer_reproduces_the_measured_world(tmp
         b = true[(true["distance_m"] > lo) & (true["distance_m"] < hi)]
         for ch, tol in (("fx_N", 5.0), ("fy_N", 5.0), ("fz_N", 10.0), ("mx_N_m", 3.0), ("mz_N_m", 1.0)):
             assert a[f"left_{ch}"].mean() == pytest.approx(b[f"left_{ch}"].mean(), abs=tol), (lo, ch)
+
+
+def test_the_new_tyre_and_axle_effects_edit_the_world_and_refuse_bad_parameters():
+    cfg = _small_site()
+    cfg["wft"]["effects"] = [{"name": "tyre_enveloping", "bending_factor": 3.0},
+                             {"name": "axle_mode", "frequency_Hz": 14.0, "mass_kg": 6.0},
+                             {"name": "tyre_runout", "order1_mm": 0.8, "phase1_deg": 30.0}]
+    world, applied = trailer_runs.measured_world(cfg, 1)
+    assert world.trailer.axle_mode_Hz == 14.0 and world.trailer.axle_mode_mass_kg == 6.0
+    assert applied[0]["bending_length_factor"] == pytest.approx(3.0 ** 0.25)
+    assert world.left_runout.amplitudes_m() == pytest.approx([0.8e-3, 0.0])
+    assert applied[2]["phase1_deg"] == pytest.approx(30.0)
+    # Every repeat starts at its own wheel angle, with or without a run-out.
+    cfg["wft"]["effects"] = []
+    angles = {trailer_runs.measured_world(cfg, r)[0].left_start_angle_rad for r in (1, 2, 3)}
+    assert len(angles) == 3
+    for bad, message in (({"name": "tyre_enveloping", "bending_factor": 20.0}, "bending_factor must lie"),
+                         ({"name": "axle_mode", "frequency_Hz": 14.0, "mass_kg": 30.0}, "axle_mode_mass_kg"),
+                         ({"name": "axle_mode", "frequency_Hz": -1.0, "mass_kg": 5.0}, "0 < frequency_Hz"),
+                         ({"name": "tyre_runout", "order1_mm": 7.0}, "order1_mm must lie"),
+                         ({"name": "tyre_runout"}, "give order1_mm or order2_mm")):
+        cfg["wft"]["effects"] = [bad]
+        with pytest.raises(ValueError, match=message):
+            trailer_runs.measured_world(cfg, 1)
+
+
+def test_a_bad_run_out_in_an_extension_names_the_key():
+    from roadtex.vehicle.extension import ModelExtension
+
+    with pytest.raises(ValueError, match="wheel_runout: expected"):
+        ModelExtension.from_dict({"wheel_runout": [[0.01, 0.0]]}, "macro.json: extension")
+    with pytest.raises(ValueError, match="wheel_runout: expected"):
+        ModelExtension.from_dict({"wheel_runout": [[0.001]]}, "macro.json: extension")
