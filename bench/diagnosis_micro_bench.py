@@ -7,10 +7,14 @@ Usage (from the repository root)::
 Each case draws, from its own seed, one of: nothing (null); adhesion (mu
 0.05-0.3, peak 10^-3.5 to 10^-2.5 m/s); cold rubber with adhesion (deficit
 8-15 K over 25-60 mm, adhesion 0.1-0.3); cold rubber alone (the same
-deficits); a glass transition 10-20 K above the model's. The bench is the
-paving trial of roadtex/site/micro_trials.py (two displacements, eight speeds,
-0.1 mm true surface; the model is the world's own friction table at the after
-frame's temperature), alternate speeds fit and judge. A *hit*: every
+deficits); a glass transition 10-20 K above the model's; a tilted block
+(edge drop ``CONTACT_EDGE_DROP_MM``) and its null. The bench is the paving
+trial of roadtex/site/micro_trials.py (two displacements, eight speeds, 0.1 mm
+true surface; the model is the world's own friction table at the after
+frame's temperature), alternate speeds fit and judge; the tilted-block cases
+run on the contact trial (the concrete line at ``CONTACT_DISPLACEMENTS_M``
+and twelve speeds, the model's pressure the measured load over the aligned
+contact as the study's estimate takes it, :func:`contact_trial`). A *hit*: every
 detectable hidden cause named, a hidden one first; a *false claim*: a named
 cause that was not hidden (the baseline re-fit, mis-calibration, is not a
 named cause; in a null case it measures the model's own small error); an
@@ -20,7 +24,8 @@ is there without a cold start; roadtex.validation.diagnosis.INHERENT). Cold
 rubber alone and a Tg error at one room temperature are not detectable on
 this bench (tests/test_diagnosis_micro_bench.py says why): their cases count
 only for false claims. The main parameter's relative error: the warm-up
-length, or the mean adhesion term the sliding contact saw.
+length, the mean adhesion term the sliding contact saw, or the size of the
+edge drop.
 
 Writes ``results/tables/diagnosis_micro_benchmark.csv`` (or ``out_csv``) and
 prints the summary for docs/diagnosis.md and docs/performance.md.
@@ -45,13 +50,23 @@ from roadtex.validation.diagnosis import INHERENT
 
 REPO = Path(__file__).resolve().parents[1]
 SPEEDS = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 12.5)
-KINDS = ("null", "adhesion", "rubber_warmup+adhesion", "rubber_warmup", "rubber_tg")
-NAMED = ("flash_temperature", "rubber_warmup", "adhesion", "fine_texture")
+KINDS = ("null", "adhesion", "rubber_warmup+adhesion", "rubber_warmup", "rubber_tg", "partial_contact",
+         "contact_null")
+NAMED = ("flash_temperature", "rubber_warmup", "adhesion", "fine_texture", "partial_contact")
 #: The candidate naming each effect.
-NAMES = {"adhesion": "adhesion", "rubber_warmup": "rubber_warmup", "rubber_tg": "flash_temperature"}
+NAMES = {"adhesion": "adhesion", "rubber_warmup": "rubber_warmup", "rubber_tg": "flash_temperature",
+         "partial_contact": "partial_contact"}
 #: The causes this bench can see in each kind of case (cold rubber alone and a Tg error cannot).
 DETECTABLE = {"null": set(), "adhesion": {"adhesion"}, "rubber_warmup+adhesion": {"adhesion", "rubber_warmup"},
-              "rubber_warmup": set(), "rubber_tg": set()}
+              "rubber_warmup": set(), "rubber_tg": set(), "partial_contact": {"partial_contact"},
+              "contact_null": set()}
+#: The tilted block's trial and draw (tests/test_diagnosis_micro_bench.py says why these).
+CONTACT_SPEEDS = tuple(float(v) for v in range(1, 13))
+CONTACT_DISPLACEMENTS_M = (1e-3, 2e-3, 3e-3)
+CONTACT_EDGE_DROP_MM = (3.5, 4.5)
+CONTACT_DIAGNOSIS = {**TRIAL_DIAGNOSIS, "partial_contact": {**TRIAL_DIAGNOSIS["partial_contact"],
+                                                            "max_pressure_factor": 2.5,
+                                                            "pressure_step_decades": 0.2}}
 
 
 def draw_case(k: int, model_tg_C: float) -> dict:
@@ -67,13 +82,28 @@ def draw_case(k: int, model_tg_C: float) -> dict:
                         "log10_peak_speed_m_s": float(rng.uniform(-3.5, -2.5))})
     if kind == "rubber_tg":
         effects.append({"name": "rubber_tg", "tg_C": model_tg_C + float(rng.uniform(10, 20))})
+    if kind == "partial_contact":
+        # Either edge: the friction residual tells the size only.
+        effects.append({"name": "partial_contact", "edge_drop_mm": float(rng.choice([-1.0, 1.0])
+                                                                         * rng.uniform(*CONTACT_EDGE_DROP_MM))})
     return {"case": k, "kind": kind, "effects": effects, "seed": int(rng.integers(1 << 31))}
 
 
-def run_case(trial: MicroTrial, case: dict) -> dict:
+def contact_trial(site, spec: ft.DragTestSpec) -> MicroTrial:
+    """The concrete drag line at 1, 2 and 3 mm and twelve speeds: a tilt shows at the small displacements."""
+    line = ft.drag_lines(site, spec)["concrete"]
+    return MicroTrial(site[line.section], line, spec, CONTACT_DISPLACEMENTS_M, CONTACT_SPEEDS)
+
+
+def run_case(trial: MicroTrial, case: dict, contact: MicroTrial | None = None) -> dict:
     t0 = time.perf_counter()
-    records, truth = trial.run(case["effects"], case["seed"])
-    report, _ = run_micro_diagnosis(records, TRIAL_DIAGNOSIS, trial.model, z=2.33, min_gain_pct=0.2, max_causes=4)
+    if case["kind"] in ("partial_contact", "contact_null"):
+        trial, cfg, speeds = contact, CONTACT_DIAGNOSIS, CONTACT_SPEEDS
+        records, truth = trial.run(case["effects"], case["seed"], contact_cfg=cfg)
+    else:
+        cfg, speeds = TRIAL_DIAGNOSIS, SPEEDS
+        records, truth = trial.run(case["effects"], case["seed"])
+    report, _ = run_micro_diagnosis(records, cfg, trial.model, z=2.33, min_gain_pct=0.2, max_causes=4)
     accepted = [v["name"] for v in report["accepted"]]
     named = [n for n in accepted if n in NAMED]
     hidden = {NAMES[e["name"]] for e in case["effects"]}
@@ -91,8 +121,13 @@ def run_case(trial: MicroTrial, case: dict) -> dict:
             true = next((e["length_mm"] for e in case["effects"] if e["name"] == "rubber_warmup"), float("nan"))
             row["warmup_length_mm"] = v["params"]["warmup_length_mm"]
             errors.append(abs(v["params"]["warmup_length_mm"] / true - 1.0))
+        if v["name"] == "partial_contact":
+            true = abs(next(e["edge_drop_mm"] for e in case["effects"] if e["name"] == "partial_contact")) \
+                if case["kind"] == "partial_contact" else float("nan")
+            row["edge_drop_mm"] = v["params"]["edge_drop_mm"]
+            errors.append(abs(v["params"]["edge_drop_mm"] / true - 1.0))
         if v["name"] == "adhesion":
-            train = set(SPEEDS[::2])
+            train = set(speeds[::2])
             seen = float(np.mean([a for (d, s), a in truth["adhesion"].items() if s in train]))
             row["mean_adhesion_mu"] = v["params"]["mean_adhesion_mu"]
             row["true_mean_adhesion_mu"] = seen
@@ -109,9 +144,10 @@ def main(n_cases: int = 50, out: str | None = None) -> pd.DataFrame:
     spec = ft.DragTestSpec(true_step_m=0.1e-3, scan_targets=ScanTargetsSpec())
     line = ft.drag_lines(site, spec)["paving"]
     trial = MicroTrial(site[line.section], line, spec, (2e-3, 3e-3), SPEEDS)
+    contact = contact_trial(site, spec)
     rows = []
     for k in range(n_cases):
-        rows.append(run_case(trial, draw_case(k, spec.rubber_Tg_C)))
+        rows.append(run_case(trial, draw_case(k, spec.rubber_Tg_C), contact))
         r = rows[-1]
         print(f"{k:3d} {r['kind']:24s} accepted [{r['accepted']}] hit {r['hit']} false {r['false_claim']} "
               f"({r['wall_s']:.1f} s)", flush=True)

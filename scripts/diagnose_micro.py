@@ -22,7 +22,8 @@ with log_to(snakemake.log[0]) as log:
     positions = {s: pd.read_parquet(f) for s, f in zip(p.surfaces, inp.positions)}
     records = micro_records(estimates, spectra, positions, pd.read_csv(inp.temperatures),
                             json.loads(Path(inp.rubber).read_text()), p.friction, p.model, shift_nodes(p.micro),
-                            fine_cfg=p.micro, temperatures_path=inp.temperatures, progress=log.info)
+                            fine_cfg=p.micro, areas=pd.read_csv(inp.areas), areas_path=inp.areas,
+                            temperatures_path=inp.temperatures, progress=log.info)
     report, extended = run_micro_diagnosis(records, p.micro, p.model, z=p.z, min_gain_pct=p.min_gain_pct,
                                            max_causes=p.max_causes)
     log.info("held out: %.2f %% -> %.2f %%; accepted %s", report["error_before_pct"], report["error_after_pct"],

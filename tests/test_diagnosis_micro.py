@@ -22,7 +22,9 @@ CFG = {"training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decade
        "warmup_length_range_mm": [2.0, 200.0],
        "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
                     "max_mu": 2.0},
-       "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10}}
+       "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
+       "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
+                           "pressure_step_decades": 0.1}}
 MODEL = {"estimator": "klueppel", "rubber_model": "prony", "tg_C": -40.0, "reference_temperature_C": 20.0}
 DELTAS = np.arange(-12, 13) * 0.25
 SPEEDS = (1.0, 2.0, 4.0, 6.0, 9.0, 12.0)
@@ -48,6 +50,25 @@ def _records(deficit_K=0.0, seed=0):
     return out
 
 
+def _contact_records(seed=0, exponent=-0.15):
+    """The records at 1, 2 and 3 mm with a pressure table (mu ~ sigma0^exponent) and a crowned face."""
+    from roadtex.diagnosis.micro_records import pressure_nodes
+    from roadtex.friction.tilted_face import TiltedFace
+
+    d_m = np.array([1e-3, 2e-3, 3e-3])
+    face = TiltedFace(d_m, -np.expm1(-d_m / 0.7e-3))
+    nodes = pressure_nodes(CFG)
+    out = []
+    for r in _records(seed=seed):
+        if r.displacement_mm != 3.0:
+            continue
+        for d in (1.0, 2.0, 3.0):  # each surface's runs at 1, 2 and 3 mm
+            pressure = micro.ShiftTable(nodes, np.repeat(10.0 ** (exponent * nodes)[:, None], r.x_m.size, axis=1))
+            out.append(micro.MicroRecord(r.surface, d, r.speed_m_min, r.x_m, r.measured, r.table,
+                                         r.T_estimate_C, r.T_before_C, r.T_after_C, None, pressure, face))
+    return out
+
+
 def _measured(records, state, noise=0.004, seed=1):
     """The records with measurements made by the extended model in ``state`` plus AR(1) noise."""
     rng = np.random.default_rng(seed)
@@ -69,6 +90,24 @@ def test_null_claims_nothing():
     assert report["accepted"] == []
     assert report["error_after_pct"] == report["error_before_pct"]
     np.testing.assert_array_equal(frame["mu_extended"], frame["mu_baseline"])
+
+
+def test_a_tilted_block_is_found_with_its_edge_drop():
+    report, _ = _diagnose(_measured(_contact_records(), {"edge_drop_m": 3.5e-3}))
+    first = report["accepted"][0]
+    assert first["name"] == "partial_contact"
+    assert first["params"]["edge_drop_mm"] == pytest.approx(3.5, rel=0.25)
+    # The lost contact share, largest at the smallest displacement.
+    ratios = first["params"]["contact_ratio"]
+    assert ratios["1mm"] > ratios["2mm"] > ratios["3mm"] > 1.0
+    assert report["error_after_pct"] < report["error_before_pct"]
+
+
+def test_an_aligned_block_claims_no_partial_contact():
+    report, _ = _diagnose(_measured(_contact_records(), {}))
+    assert report["accepted"] == []
+    verdict = next(v for v in report["rounds"] if v["name"] == "partial_contact")
+    assert not verdict["passed"]
 
 
 def test_split_alternates_speeds():

@@ -26,7 +26,7 @@ from tests.conftest import REPO
 
 CFG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 SPEEDS = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 12.5)
-NAMED = {"flash_temperature", "rubber_warmup", "adhesion", "fine_texture"}
+NAMED = {"flash_temperature", "rubber_warmup", "adhesion", "fine_texture", "partial_contact"}
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +100,48 @@ def test_a_tg_error_is_explained_as_the_rubber_or_the_flash_temperature(trial):
     assert first["name"] in {"baseline_refit", "flash_temperature"}
     assert set(_named(report)) <= {"flash_temperature"}
     assert report["error_after_pct"] < report["error_before_pct"]
+
+
+# A tilted block (effect partial_contact) on the concrete at the thesis's 1, 2 and 3 mm and twelve speeds:
+# the model takes its pressure as the study's estimate does (the measured load over the aligned contact).
+CONTACT_SPEEDS = tuple(float(v) for v in range(1, 13))
+CONTACT_DIAGNOSIS = {**TRIAL_DIAGNOSIS, "partial_contact": {**TRIAL_DIAGNOSIS["partial_contact"],
+                                                            "max_pressure_factor": 2.5, "pressure_step_decades": 0.2}}
+
+
+@pytest.fixture(scope="module")
+def contact_trial():
+    site = build_site(CFG["campaign"], CFG["seed"])
+    spec = ft.DragTestSpec(true_step_m=0.1e-3, scan_targets=ScanTargetsSpec())
+    line = ft.drag_lines(site, spec)["concrete"]
+    return MicroTrial(site[line.section], line, spec, (1e-3, 2e-3, 3e-3), CONTACT_SPEEDS)
+
+
+# Slow (25 s); bench/diagnosis_micro_bench.py runs this kind of trial with its null.
+@pytest.mark.slow
+def test_a_tilted_block_is_fitted_and_only_the_tilt_or_the_rubber_is_blamed(contact_trial):
+    """Persson's friction barely depends on the pressure at 1 mm (the contact share P ~ sigma0 cancels the
+    loss term's 1 / sigma0), so even a block whose trailing edge stands 3.5-4.5 mm back (under half the
+    face touching at 1 mm) changes mu by 2-4 %, against per-run load-cell offsets of the same size at
+    1 mm: the tilt is fitted well, but a re-fit of the rubber's level explains about as much of the
+    held-out error and is named first in about half of such benches (docs/diagnosis.md)."""
+    rng = np.random.default_rng(13)
+    drop = float(rng.choice([-1.0, 1.0]) * rng.uniform(3.5, 4.5))
+    records, _ = contact_trial.run([{"name": "partial_contact", "edge_drop_mm": drop}], seed=6,
+                                   contact_cfg=CONTACT_DIAGNOSIS)
+    report, _ = run_micro_diagnosis(records, CONTACT_DIAGNOSIS, contact_trial.model, z=2.33, min_gain_pct=0.2,
+                                    max_causes=4)
+    tilt = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
+    assert tilt["params"]["edge_drop_mm"] == pytest.approx(abs(drop), rel=0.25)
+    assert tilt["passed"]
+    assert report["accepted"][0]["name"] in {"partial_contact", "baseline_refit"}
+    assert set(_named(report)) <= {"partial_contact"}
+    assert report["error_after_pct"] < report["error_before_pct"]
+
+
+@pytest.mark.slow
+def test_an_aligned_block_on_the_contact_bench_is_not_called_tilted(contact_trial):
+    records, _ = contact_trial.run([], seed=7, contact_cfg=CONTACT_DIAGNOSIS)
+    report, _ = run_micro_diagnosis(records, CONTACT_DIAGNOSIS, contact_trial.model, z=2.33, min_gain_pct=0.2,
+                                    max_causes=4)
+    assert _named(report) == []

@@ -130,6 +130,22 @@ def test_friction_table_reproduces_persson(concrete, concrete_d1, spec):
             assert concrete_d1.mu(concrete_d1.x_station_m[i], lv) == pytest.approx(direct, rel=1e-4)
 
 
+
+def test_a_model_at_another_pressure_is_persson_s_at_that_pressure(concrete, concrete_d1, spec):
+    high = concrete_d1.at_pressure(2.0)
+    np.testing.assert_allclose(high.sigma0_Pa, 2.0 * concrete_d1.sigma0_Pa)
+    np.testing.assert_array_equal(high.fz_N, concrete_d1.fz_N)  # the contact is the same
+    i, lv = 50, -2.1
+    direct = persson_friction(concrete.q_radpm, concrete.C_m4[i], spec.rubber, 10.0 ** lv,
+                              2.0 * concrete_d1.sigma0_Pa[i], params=spec.persson).mu
+    assert high.mu(concrete_d1.x_station_m[i], lv) == pytest.approx(direct, rel=1e-4)
+    # Persson: the contact share P(q) ~ sigma0 cancels the loss term's 1 / sigma0 only while contact is partial;
+    # where long wavelengths come into full contact mu falls with the pressure.
+    assert high.mu(concrete_d1.x_station_m[i], lv) < concrete_d1.mu(concrete_d1.x_station_m[i], lv)
+    with pytest.raises(ValueError, match="pressure factor"):
+        concrete_d1.at_pressure(0.0)
+
+
 def test_contact_on_flat_concrete_follows_the_imprint_law(concrete_d1, concrete_d3, spec):
     # A nearly level block: the crowned face's contact is A (1 - exp(-d / crown)).
     for loaded, d in ((concrete_d1, 1e-3), (concrete_d3, 3e-3)):

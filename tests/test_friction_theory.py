@@ -33,6 +33,7 @@ from roadtex.friction.persson import (
     PerssonParams,
     flash_temperature_rise_K,
     persson_friction,
+    persson_friction_batch,
 )
 
 # Surface and load of the brief: self-affine, H = 0.8, q0 = 2 pi / 10 mm, q1 = pi / 0.12 mm.
@@ -351,6 +352,19 @@ def test_persson_mu_vanishes_with_the_loss_modulus():
     zeners = [persson_friction(q, C, ZenerStandIn(5e6, 5e6 * (1 + d), 1e-3), 0.05, SIGMA0_PA).mu
               for d in (1.0, 0.1, 0.01, 0.0)]
     assert zeners[0] > zeners[1] > zeners[2] > zeners[3] == 0.0
+
+
+def test_persson_batch_is_the_single_call_exactly():
+    # The force table's truth tabulates hundreds of footprints per speed through the batch.
+    q, C = self_affine_psd(0.2e-3)
+    rows = np.vstack([C, 2.0 * C, C * (q / q[0]) ** -0.3])
+    sigma = np.array([SIGMA0_PA, 0.5 * SIGMA0_PA, 3.0 * SIGMA0_PA])
+    rubber = ZenerStandIn(5e6, 1e7, 1e-3)
+    batch = persson_friction_batch(q, rows, rubber, 0.05, sigma)
+    single = [persson_friction(q, c, rubber, 0.05, s).mu for c, s in zip(rows, sigma)]
+    np.testing.assert_array_equal(batch, single)
+    with pytest.raises(ValueError, match="sigma0_Pa"):
+        persson_friction_batch(q, rows, rubber, 0.05, [SIGMA0_PA, -1.0, SIGMA0_PA])
 
 
 def test_persson_mu_is_dimensionless():

@@ -131,7 +131,7 @@ def test_micro_diagnosis_artefacts(generated):
     assert report["training_speeds_m_min"] == [6.0] and report["heldout_speeds_m_min"] == [12.0]
     assert [c["training"] for c in report["cases"]] == [True, False, True, False]
     assert {v["name"] for v in report["rounds"]} == {"baseline_refit", "flash_temperature", "rubber_warmup",
-                                                     "adhesion", "fine_texture"}
+                                                     "adhesion", "fine_texture", "partial_contact"}
     assert math.isfinite(report["error_before_pct"]) and all(v["passed"] for v in report["accepted"])
     assert report["model"]["estimator"] == "persson" and report["model"]["rubber_model"] == "prony"
     ext = pd.read_parquet(r / "diagnosis" / "micro_extended.parquet")

@@ -39,7 +39,18 @@ candidate                  extension                                      parame
 ``fine_texture``           the window spectra continued self-affinely     ``lambda_min_mm``
                            below the scanner's resolution (texture the    (log grid + parabola)
                            laser cannot see)
+``partial_contact``        the block tilted on the force table: the load  ``edge_drop_mm``
+                           rests on less of the face than the imprint's   (grid + parabola)
+                           area, so the contact's pressure and its rise
+                           over the before frame are larger by the ratio
+                           ``r`` of the aligned to the tilted contact
+                           (:class:`~roadtex.friction.tilted_face.TiltedFace`)
 ========================== ============================================== ==========================
+
+With a tilt the prediction takes ``T = T_before + r (T - T_before)`` and the
+estimate at the pressure ``r sigma0`` (the record's pressure table: the
+estimate's ratio at pressure factors, at the study's shift, applied at any
+other shift, as the sub-resolution ratio is).
 
 Nothing here knows the virtual bench: it reads the friction stage's
 artefacts (docs/formats.md) and the friction library's estimator.
@@ -57,15 +68,18 @@ import pandas as pd
 
 from roadtex.diagnosis.engine import Candidate, Case, _correlation_inflation, _scale, diagnose
 from roadtex.friction.rubber import WLF_TS_OFFSET_K, ShiftedModulus, wlf_log10_aT
+from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "RubberWarmup", "ShiftTable",
+__all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "PartialContact", "RubberWarmup",
+           "ShiftTable",
            "extended_predictions", "micro_candidates", "micro_cases", "predict", "run_micro_diagnosis",
            "shift_table", "training_speeds"]
 
 #: The state of an unextended case (see :func:`predict`).
 BASE_STATE = {"loss_scale": 1.0, "tg_C": None, "warmup_length_m": None, "adhesion_mu": 0.0,
               "adhesion_log10_peak_m_s": None, "adhesion_width_decades": None, "fine_lambda_m": None,
-              "master_shift_decades": 0.0, "loss_slope": 0.0, "log10_reference_speed_m_s": 0.0}
+              "master_shift_decades": 0.0, "loss_slope": 0.0, "log10_reference_speed_m_s": 0.0,
+              "edge_drop_m": None}
 #: Label of a case's samples within the configured start region (warm-up, the thesis's first block).
 START = "start"
 REST = "rest"
@@ -178,6 +192,12 @@ class MicroRecord:
         spectrum's shortest wavelength (m) on a grid
         (:class:`~roadtex.friction.psd_extension.PsdExtension`); None: the
         sub-resolution candidate is not evaluated.
+    pressure : ShiftTable or None
+        The ratio of the estimate at ``10^p`` times its pressure to the
+        estimate, along x, at ``p`` on a grid (decades); with ``face`` the
+        partial-contact candidate's inputs. None: not evaluated.
+    face : TiltedFace or None
+        The block face's contact law from the imprints.
     """
 
     surface: str
@@ -190,6 +210,8 @@ class MicroRecord:
     T_before_C: float
     T_after_C: float
     fine: ShiftTable | None = None
+    pressure: ShiftTable | None = None
+    face: TiltedFace | None = None
 
     @property
     def case_id(self) -> str:
@@ -244,13 +266,26 @@ def _log10_aT(T_C, tg_C: float, reference_C: float):
     return wlf_log10_aT(T_C, Ts) - wlf_log10_aT(reference_C, Ts)
 
 
+def _contact_ratio(case: Case, state: Mapping) -> float:
+    """Aligned over tilted contact fraction of the case's block (1 without a tilt)."""
+    e = state["edge_drop_m"]
+    if e is None:
+        return 1.0
+    return case.meta["record"].face.pressure_ratio(case.meta["displacement_mm"] * 1e-3, e)
+
+
 def _temperature(case: Case, state: Mapping) -> np.ndarray:
     r: MicroRecord = case.meta["record"]
     n = case.measured.size
     L = state["warmup_length_m"]
     if L is None:
-        return np.full(n, r.T_estimate_C)
-    return r.T_after_C - (r.T_after_C - r.T_before_C) * np.exp(-case.meta["sliding_m"] / L)
+        T = np.full(n, r.T_estimate_C)
+    else:
+        T = r.T_after_C - (r.T_after_C - r.T_before_C) * np.exp(-case.meta["sliding_m"] / L)
+    if state["edge_drop_m"] is None:
+        return T
+    # The same face average over a smaller contact: the contact's rise over the before frame is larger.
+    return r.T_before_C + _contact_ratio(case, state) * (T - r.T_before_C)
 
 
 def _shifts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
@@ -275,6 +310,8 @@ def _parts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
     if state["fine_lambda_m"] is not None:
         # The continuation's ratio, taken at the study's shift, applied at any other (documented approximation).
         hysteresis = hysteresis * r.fine(math.log10(state["fine_lambda_m"]))
+    if state["edge_drop_m"] is not None:
+        hysteresis = hysteresis * r.pressure(math.log10(_contact_ratio(case, state)))
     peak = state["adhesion_log10_peak_m_s"]
     if peak is None:
         return hysteresis, np.zeros_like(hysteresis)
@@ -576,8 +613,54 @@ class FineTexture(_MicroCandidate):
         return None
 
 
-def micro_candidates(cfg: Mapping, fine: bool = True) -> tuple[list[Candidate], Candidate]:
+class PartialContact(_MicroCandidate):
+    """The tread block tilted on the force table: at small displacements only its leading (or trailing)
+    part touches, so the load rests on less than the imprint's area (the estimate's pressure too low)
+    and the same face-average temperature hides a hotter contact. One parameter, the edge drop, on a
+    grid refined by a parabola; the contact law from the imprints
+    (:class:`~roadtex.friction.tilted_face.TiltedFace`)."""
+
+    name = "partial_contact"
+    signature = "residual shrinking with the displacement, following the tilted face's lost contact share"
+
+    def __init__(self, edge_drop_range_mm=(0.0, 5.0), step_mm=0.25):
+        lo, hi = (float(v) for v in edge_drop_range_mm)
+        if not 0 <= lo < hi:
+            raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must be two increasing lengths >= 0")
+        self.grid = np.arange(lo, hi + 1e-9, float(step_mm))
+        if self.grid.size < 3:
+            raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must span at least two steps")
+
+    def state_change(self, case, params):
+        return {"edge_drop_m": params["edge_drop_mm"] * 1e-3}
+
+    def fit(self, cases):
+        if any(c.meta["record"].face is None or c.meta["record"].pressure is None for c in cases):
+            raise ValueError("the records carry no contact law or pressure table")
+        r = _grid_fit(cases, self.grid, lambda v: [{**c.meta["state"], "edge_drop_m": float(v) * 1e-3} for c in cases],
+                      transform=lambda v: v)
+        ratios = {c.meta["displacement_mm"]: _contact_ratio(c, {"edge_drop_m": r["value"] * 1e-3}) for c in cases}
+        return {"edge_drop_mm": r["value"], "edge_drop_mm_se": r["se_native"], "at_grid_edge": r["at_edge"],
+                "contact_ratio": {f"{d:g}mm": v for d, v in sorted(ratios.items())}}
+
+    def own_check(self, cases, params):
+        if params["at_grid_edge"]:
+            return f"edge drop {params['edge_drop_mm']:.3g} mm at the edge of the searched range: not identified"
+        for c in cases:
+            p = math.log10(_contact_ratio(c, self.state_change(c, params)))
+            table = c.meta["record"].pressure
+            if table.clamped(p):
+                return (f"needs the estimate at {10.0 ** p:.3g} times its pressure (case {c.case_id}), beyond the "
+                        f"pressure table's {10.0 ** table.delta[-1]:.3g}: not evaluated (widen "
+                        "diagnosis.micro.partial_contact.max_pressure_factor)")
+        return None
+
+
+def micro_candidates(cfg: Mapping, fine: bool = True, contact: bool = True) -> tuple[list[Candidate], Candidate]:
     """Named micro candidates and the baseline re-fit, from ``config["diagnosis"]["micro"]``.
+
+    ``fine`` and ``contact`` include the sub-resolution and partial-contact
+    candidates (their records carry the tables they need).
 
     Raises ValueError when the baseline's master-curve shifts leave the shift table.
     """
@@ -592,6 +675,9 @@ def micro_candidates(cfg: Mapping, fine: bool = True) -> tuple[list[Candidate], 
              Adhesion(adh["peak_range_log10_m_s"], adh["peak_step_decades"], adh["width_decades"], adh["max_mu"])]
     if fine:
         named.append(FineTexture())
+    if contact:
+        pc = cfg["partial_contact"]
+        named.append(PartialContact(pc["edge_drop_range_mm"], pc["edge_drop_step_mm"]))
     return named, LossScale(cfg["loss_scale_range"], cfg["master_shift_range_decades"], cfg["shift_step_decades"],
                             cfg["loss_slope_range"], cfg["loss_slope_step"])
 
@@ -604,7 +690,8 @@ def run_micro_diagnosis(records: Sequence[MicroRecord], cfg: Mapping, model: Map
     ``rubber_model`` of the estimate.
     """
     cases = micro_cases(records, cfg, model)
-    named, baseline = micro_candidates(cfg, fine=all(r.fine is not None for r in records))
+    named, baseline = micro_candidates(cfg, fine=all(r.fine is not None for r in records),
+                                       contact=all(r.pressure is not None and r.face is not None for r in records))
     result, final = diagnose(cases, named, baseline, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes,
                              return_cases=True)
     held = [c for c in cases if not c.training]

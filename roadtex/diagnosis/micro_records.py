@@ -19,8 +19,9 @@ import pandas as pd
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable, estimate_function, shift_table
 from roadtex.errors import InputError
+from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["fine_nodes", "micro_records", "shift_nodes"]
+__all__ = ["contact_face", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
 
 #: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
 _REPRODUCE_RTOL = 1e-6
@@ -53,8 +54,43 @@ def fine_nodes(cfg: Mapping) -> np.ndarray:
     return np.linspace(math.log10(lo), math.log10(hi), int(f["n_grid"]))
 
 
+def pressure_nodes(cfg: Mapping) -> np.ndarray:
+    """``log10`` of the pressure factors the partial-contact candidate tabulates: one step below 1 up to
+    ``max_pressure_factor``."""
+    pc = cfg["partial_contact"]
+    top, step = math.log10(float(pc["max_pressure_factor"])), float(pc["pressure_step_decades"])
+    if not (top > 0 and step > 0):
+        raise ValueError("diagnosis.micro.partial_contact.max_pressure_factor must exceed 1 and "
+                         "pressure_step_decades be > 0")
+    return np.arange(-1, int(math.ceil(top / step - 1e-9)) + 1) * step
+
+
+def contact_face(areas: pd.DataFrame, block_length_m: float, block_width_m: float,
+                 path: str = "contact_area.csv") -> TiltedFace:
+    """The face's contact law from the imprint areas (``displacement_mm``, ``contact_area_m2``) over the
+    block's face ``L W``.
+
+    Raises
+    ------
+    InputError
+        Naming the file: a missing column, or areas that are no contact law
+        (not growing with the displacement, larger than the face).
+    """
+    for col in ("displacement_mm", "contact_area_m2"):
+        if col not in areas.columns:
+            raise InputError(path, col, "a column of the imprint areas")
+    face = float(block_length_m) * float(block_width_m)
+    try:
+        return TiltedFace(areas["displacement_mm"].to_numpy(dtype=float) * 1e-3,
+                          areas["contact_area_m2"].to_numpy(dtype=float) / face)
+    except ValueError as err:
+        raise InputError(path, "contact_area_m2", f"areas of a {block_length_m * 1e3:g} x "
+                         f"{block_width_m * 1e3:g} mm face: {err}") from err
+
+
 def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temperatures: pd.DataFrame,
                   rubber_record: Mapping, friction_cfg: Mapping, model: Mapping, nodes, *, fine_cfg=None,
+                  areas: pd.DataFrame | None = None, areas_path: str = "contact_area.csv",
                   temperatures_path: str = "temperatures.csv", progress=None) -> list[MicroRecord]:
     """Records of every native-resolution estimate.
 
@@ -79,7 +115,11 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         Shifts of the table (:func:`shift_nodes`).
     fine_cfg : mapping, optional
         ``diagnosis.micro`` to tabulate the sub-resolution candidate
-        (:func:`fine_nodes`); None leaves it out.
+        (:func:`fine_nodes`) and, with ``areas``, the partial-contact
+        candidate (:func:`pressure_nodes`, :func:`contact_face`); None
+        leaves them out.
+    areas : DataFrame, optional
+        The imprint areas (``contact_area.csv`` of the rubber stage).
     """
     from roadtex.friction.psd_extension import PsdExtension
     from roadtex.friction.rubber_fit import rubber_for_speed
@@ -125,8 +165,18 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
                 # A flat window stays flat; elsewhere the continuation's ratio.
                 rows.append(np.where(np.isfinite(zero_safe), mu_ext / zero_safe, 1.0))
             fine = ShiftTable(fine_nodes(fine_cfg), np.vstack(rows))
+        pressure = face = None
+        if fine_cfg is not None and areas is not None:
+            face = contact_face(areas, sp.params["block_length_m"], sp.params["block_width_m"], areas_path)
+            zero_safe = np.where(zero > 0, zero, np.nan)
+            rows = []
+            for lg in pressure_nodes(fine_cfg):
+                mu_p = estimate_function(sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** lg}, params,
+                                         rubber)(0.0)
+                rows.append(np.where(np.isfinite(zero_safe), mu_p / zero_safe, 1.0))
+            pressure = ShiftTable(pressure_nodes(fine_cfg), np.vstack(rows))
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
-                                   T_before, T_after, fine))
+                                   T_before, T_after, fine, pressure, face))
         if progress:
             progress(f"{records[-1].case_id}: table of {len(nodes)} shifts")
     return records

@@ -54,6 +54,7 @@ __all__ = [
     "PerssonResult",
     "flash_temperature_rise_K",
     "persson_friction",
+    "persson_friction_batch",
 ]
 
 # Effusivities sqrt(k rho c) of tread rubber and concrete (shared/notes/friction.md).
@@ -164,30 +165,83 @@ def persson_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *,
     -------
     PerssonResult
     """
+    _check_speed(v_m_s)
+    _check_pressure(sigma0_Pa)
+    q_nodes, C_nodes = validate_psd(q_radpm, C_m4)
+    q = _grid(q_nodes, params)
+    loss, stiffness = _rubber_terms(rubber, q, v_m_s, params, temperature_C, aT)
+    return _contact(q, interpolate_psd(q, q_nodes, C_nodes), loss, stiffness, sigma0_Pa, params)
+
+
+def persson_friction_batch(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa, *,
+                           params: PerssonParams = PerssonParams()) -> np.ndarray:
+    """:func:`persson_friction`'s ``mu`` for several spectra on one wavevector axis, each at its own
+    pressure, at one speed: the rubber's modulus (half the cost of a call) is evaluated once.
+
+    Parameters
+    ----------
+    q_radpm : array_like, shape (n_q,)
+    C_m4 : array_like, shape (n, n_q)
+        One PSD per row.
+    sigma0_Pa : array_like, shape (n,)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The same numbers as ``n`` calls of :func:`persson_friction` (the same
+        operations in the same order).
+    """
+    _check_speed(v_m_s)
+    rows = np.atleast_2d(np.asarray(C_m4, dtype=float))
+    sigma = np.broadcast_to(np.asarray(sigma0_Pa, dtype=float), (rows.shape[0],))
+    for s0 in sigma:
+        _check_pressure(s0)
+    q_nodes = validate_psd(q_radpm, rows[0])[0]
+    q = _grid(q_nodes, params)
+    loss, stiffness = _rubber_terms(rubber, q, v_m_s, params, None, None)
+    out = np.empty(rows.shape[0])
+    for i, (C_row, s0) in enumerate(zip(rows, sigma)):
+        C_nodes = validate_psd(q_nodes, C_row)[1]
+        out[i] = _contact(q, interpolate_psd(q, q_nodes, C_nodes), loss, stiffness, float(s0), params).mu
+    return out
+
+
+def _check_speed(v_m_s):
     if not (np.isfinite(v_m_s) and v_m_s > 0):
         raise ValueError(f"sliding speed must be positive and finite, got {v_m_s}")
+
+
+def _check_pressure(sigma0_Pa):
     if not (np.isfinite(sigma0_Pa) and sigma0_Pa > 0):
         raise ValueError(f"sigma0_Pa must be positive and finite, got {sigma0_Pa}")
-    q_nodes, C_nodes = validate_psd(q_radpm, C_m4)
+
+
+def _grid(q_nodes: np.ndarray, params: PerssonParams) -> np.ndarray:
+    """The log-spaced integration grid over the band (inside the PSD's)."""
     q0 = q_nodes[0] if params.q0_radpm is None else params.q0_radpm
     q1 = q_nodes[-1] if params.q1_radpm is None else params.q1_radpm
     if q0 < q_nodes[0] * (1 - _BAND_EDGE_RTOL) or q1 > q_nodes[-1] * (1 + _BAND_EDGE_RTOL) or not q1 > q0:
         raise ValueError(f"band [{q0:.6g}, {q1:.6g}] rad/m must lie inside the PSD's "
                          f"[{q_nodes[0]:.6g}, {q_nodes[-1]:.6g}] rad/m")
     q0, q1 = max(q0, q_nodes[0]), min(q1, q_nodes[-1])
+    return np.geomspace(q0, q1, params.n_q | 1)
 
-    q = np.geomspace(q0, q1, params.n_q | 1)
-    ln_q = np.log(q)
-    C = interpolate_psd(q, q_nodes, C_nodes)
 
+def _rubber_terms(rubber, q, v_m_s, params, temperature_C, aT):
+    """The angular integrals of the loss and of ``|E|^2`` on the grid, before the pressure scale."""
     x, w = gauss_legendre(params.n_phi)
     phi = 0.25 * math.pi * (x + 1.0)
     w_phi = 0.25 * math.pi * w
     cos_phi = np.cos(phi)
     E = shifted_modulus(rubber, (q[:, None] * v_m_s) * cos_phi[None, :], temperature_C, aT)
+    return _QUARTERS * ((cos_phi * E.imag) @ w_phi), _QUARTERS * ((np.abs(E) ** 2) @ w_phi)
+
+
+def _contact(q, C, loss, stiffness, sigma0_Pa, params) -> PerssonResult:
+    ln_q = np.log(q)
     scale = (1.0 - params.poisson_ratio**2) * sigma0_Pa
-    loss_term = _QUARTERS * ((cos_phi * E.imag) @ w_phi) / scale
-    stiffness_term = _QUARTERS * ((np.abs(E) ** 2) @ w_phi) / scale**2
+    loss_term = loss / scale
+    stiffness_term = stiffness / scale**2
 
     # dq = q d(ln q).
     G = integrate.cumulative_simpson(q**4 * C * stiffness_term, x=ln_q, initial=0.0) / 8.0

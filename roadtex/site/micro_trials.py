@@ -28,10 +28,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable
-from roadtex.diagnosis.micro_records import fine_nodes
+from roadtex.diagnosis.micro_records import fine_nodes, pressure_nodes
 from roadtex.friction.psd_extension import PsdExtension
-from roadtex.friction.experiment import DragLog, position_grid, surface_experiment
+from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
 from roadtex.friction.scan import DRAG_STEP_M
+from roadtex.friction.tilted_face import TiltedFace
 from roadtex.site.instruments import force_table as ft
 from roadtex.site.instruments.micro_campaign import effect_values
 from roadtex.site.sections import Section
@@ -50,6 +51,8 @@ TRIAL_DIAGNOSIS = {
     "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
                  "max_mu": 2.0},
     "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
+    "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
+                        "pressure_step_decades": 0.1},
 }
 
 
@@ -80,11 +83,12 @@ class MicroTrial:
         self._loads: dict = {}
 
     def _loaded(self, spec: ft.DragTestSpec, d: float) -> ft.LoadedDrag:
-        # Tg and the warm-up deficit shape the friction table; every other effect is a run-time field.
-        key = (spec.rubber_Tg_C, spec.warmup_deficit_K, d)
+        # Tg and the warm-up deficit shape the friction table, the tilt the contact; every other effect is
+        # a run-time field.
+        key = (spec.rubber_Tg_C, spec.warmup_deficit_K, spec.edge_drop_m, d)
         if key not in self._loads:
             shaping = dataclasses.replace(self.spec, rubber_Tg_C=spec.rubber_Tg_C,
-                                          warmup_deficit_K=spec.warmup_deficit_K)
+                                          warmup_deficit_K=spec.warmup_deficit_K, edge_drop_m=spec.edge_drop_m)
             self._loads[key] = dataclasses.replace(self._surface, spec=shaping).loaded(d)
         return self._loads[key].with_run_spec(spec)
 
@@ -111,7 +115,7 @@ class MicroTrial:
         return self.run(effects, seed, resolved_m, fine_cfg)[0]
 
     def run(self, effects: Sequence[Mapping], seed: int, resolved_m: float | None = None,
-            fine_cfg: Mapping | None = None) -> tuple[list[MicroRecord], dict]:
+            fine_cfg: Mapping | None = None, contact_cfg: Mapping | None = None) -> tuple[list[MicroRecord], dict]:
         """Every run of the world with ``effects``, processed, against the model's table, and the truth:
         ``{"adhesion": {(displacement_m, speed_m_min): mean adhesion term its sliding contact saw}}``.
 
@@ -120,6 +124,13 @@ class MicroTrial:
         below it) and, with ``fine_cfg`` (``diagnosis.micro``), the records
         carry the sub-resolution candidate's table, continued from
         ``from_steps * resolved_m / 2``.
+
+        With ``contact_cfg`` (``diagnosis.micro``) the model takes its
+        pressure as the study's estimate does, the measured load over the
+        aligned face's contact (each station's pressure times the measured
+        over the model's mean load), and the records carry the
+        partial-contact candidate's pressure table and the face's contact
+        law (the rig's imprint law ``1 - exp(-d / face_crown_m)``).
         """
         world = self.world(effects)
         truth_adhesion = {}
@@ -141,7 +152,7 @@ class MicroTrial:
                     ext = PsdExtension(10.0 ** lg, float(f["from_steps"]) * resolved_m / 2.0, float(f["fit_decades"]))
                     fine_loads.append(dataclasses.replace(self._model_surface(resolved_m, ext), spec=cold).loaded(d))
             logs, temps = [], {}
-            for k, v in enumerate(self.speeds_m_min):
+            for v in self.speeds_m_min:
                 rng = np.random.default_rng([seed, int(round(d * 1e6)), int(round(v * 1e3))])
                 res = ft.simulate_drag(measured_load, v, rng)
                 logs.append(DragLog(f"d{d}_v{v}", res.log, self.line.surface, d * 1e3, v, 1))
@@ -152,6 +163,12 @@ class MicroTrial:
                 truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
                                                                           + world.log10_aT(T))))
             positions, _ = surface_experiment(logs, grid)
+            pressure_loads = None
+            if contact_cfg is not None:
+                load = float(run_summary(logs)["fz_mean_N"].mean()) / float(model_load.fz_N.mean())
+                model_load = model_load.at_pressure(load)
+                nodes = pressure_nodes(contact_cfg)
+                pressure_loads = [model_load.at_pressure(10.0 ** p) if p != 0 else model_load for p in nodes]
             x = model_load.x_station_m
             for v in self.speeds_m_min:
                 sel = positions[np.isclose(positions["speed_m_min"], v)].sort_values("x_m")
@@ -163,9 +180,21 @@ class MicroTrial:
                 if fine_loads:
                     base = model_load.mu(x, lv)
                     fine = ShiftTable(fine_nodes(fine_cfg), np.vstack([fl.mu(x, lv) / base for fl in fine_loads]))
+                pressure = None
+                if pressure_loads is not None:
+                    base = model_load.mu(x, lv)
+                    pressure = ShiftTable(pressure_nodes(contact_cfg),
+                                          np.vstack([pl.mu(x, lv) / base for pl in pressure_loads]))
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
-                                           T_before, T_after, fine))
+                                           T_before, T_after, fine, pressure,
+                                           None if pressure is None else self.face))
         return records, {"adhesion": truth_adhesion}
+
+    @property
+    def face(self) -> TiltedFace:
+        """The face's contact law as the rig's imprints give it at the trial's displacements."""
+        d = np.asarray(self.displacements_m, dtype=np.float64)
+        return TiltedFace(d, -np.expm1(-d / self.spec.face_crown_m))
 
     @property
     def model(self) -> dict:

@@ -80,7 +80,8 @@ MICRO_NOTE = (
     "its log-log slope (mis-calibration of a loss taken from the loop's damping); flash_temperature fits the WLF glass transition, "
     "rubber_warmup the sliding distance over which the tread warms from the before frame's temperature to "
     "the after frame's, adhesion a Grosch-like term over the reduced speed, fine_texture the shortest "
-    "wavelength the window spectra are continued to below the laser's resolution. Candidates are evaluated "
+    "wavelength the window spectra are continued to below the laser's resolution, partial_contact the edge "
+    "drop of a block tilted on the force table (the load on less than the imprint's area). Candidates are evaluated "
     "exactly from each run's table of estimates at shifted master curves, not linearised. value_se is the "
     "least-squares standard error (from the curvature of the training sum of squares for grid fits), "
     "inflated for the residual's correlation along the run. Region errors are inside the first "
@@ -88,7 +89,7 @@ MICRO_NOTE = (
 )
 
 _MICRO_MAIN = {"baseline_refit": "loss_scale", "flash_temperature": "tg_C", "rubber_warmup": "warmup_length_mm",
-               "adhesion": "adhesion_mu", "fine_texture": "lambda_min_mm"}
+               "adhesion": "adhesion_mu", "fine_texture": "lambda_min_mm", "partial_contact": "edge_drop_mm"}
 
 
 def micro_table(report: Mapping) -> pd.DataFrame:

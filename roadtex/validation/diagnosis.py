@@ -35,6 +35,7 @@ NAMING = {
     "rubber_warmup": ("micro", "rubber_warmup", "length_mm", "warmup_length_mm"),
     "rubber_tg": ("micro", "flash_temperature", "tg_C", "tg_C"),
     "adhesion": ("micro", "adhesion", "mu", "adhesion_mu"),
+    "partial_contact": ("micro", "partial_contact", "edge_drop_mm", "edge_drop_mm"),
 }
 #: Causes the virtual world always has, whatever its configured effects (see the module notes).
 INHERENT = {"fine_texture": "the bench's friction truth is computed on a surface finer than the laser resolves",

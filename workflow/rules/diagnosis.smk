@@ -105,6 +105,7 @@ if MICRO_PLAN is not None:
             ),
             temperatures="results/friction/thermal/temperatures.csv",
             rubber="results/friction/rubber/rubber.json",
+            areas="results/friction/rubber/contact_area.csv",
         output:
             report="results/diagnosis/micro.json",
             extended="results/diagnosis/micro_extended.parquet",

@@ -287,9 +287,9 @@ properties:
             default: []
             description: >
               Physical effects of the bench's measured world only (docs/campaign.md lists them:
-              rubber_warmup, rubber_tg, adhesion); written to truth/effects.yaml, never read by
-              processing.
-            items: {type: object, required: [name], properties: {name: {enum: [rubber_warmup, rubber_tg, adhesion]}}}
+              rubber_warmup, rubber_tg, adhesion, partial_contact); written to truth/effects.yaml,
+              never read by processing.
+            items: {type: object, required: [name], properties: {name: {enum: [rubber_warmup, rubber_tg, adhesion, partial_contact]}}}
           rubber_rig:
             type: object
             description: The hysteresis test of the tread block (roadtex/site/instruments/rubber_rig.py).
@@ -787,6 +787,22 @@ properties:
                 default: [0.005, 0.24]
                 description: "Shortest wavelengths searched (log grid); a fit at an edge is rejected."
               n_grid: {type: integer, minimum: 3, default: 10, description: "Grid points (each one estimate per run)."}
+          partial_contact:
+            type: object
+            additionalProperties: false
+            default: {}
+            description: "The partial-contact candidate: the block tilted on the force table by an edge drop (its trailing edge further from the surface than its leading edge, or the other way), the contact law of the face from the imprints (roadtex/friction/tilted_face.py); the estimate re-run at pressure factors for it."
+            properties:
+              edge_drop_range_mm:
+                type: array
+                items: {type: number, minimum: 0}
+                minItems: 2
+                maxItems: 2
+                default: [0.0, 5.0]
+                description: "Edge drops searched (refined by a parabola); a fit at an edge, the aligned block included, is not identified and is rejected."
+              edge_drop_step_mm: {type: number, exclusiveMinimum: 0, default: 0.25, description: Grid step of the edge drop.}
+              max_pressure_factor: {type: number, exclusiveMinimum: 1, default: 3.0, description: "Largest factor on the estimate's pressure tabulated (the aligned over the tilted contact); a fit needing more is rejected."}
+              pressure_step_decades: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Step of the pressure table in decades (log-linear between steps; each one estimate per run). The table starts one step below 1."}
 
 $defs:
   trailer:

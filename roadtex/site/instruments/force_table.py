@@ -170,7 +170,7 @@ from roadtex.friction.persson import (
     EFFUSIVITY_TREAD_RUBBER_W_S05_PER_M2_K,
     PerssonParams,
     flash_temperature_rise_K,
-    persson_friction,
+    persson_friction_batch,
 )
 from roadtex.friction.rubber import WLF_TS_OFFSET_K, Prony, wlf_log10_aT
 from roadtex.friction.scan import DRAG_STEP_M
@@ -379,6 +379,18 @@ class DragTestSpec:
         (estimates). The real contact area, and with it the adhesive force,
         is proportional to the load (Persson), so the term does not depend
         on the pressure. 0: none (the default: hysteresis only).
+    edge_drop_m : float
+        Partial contact (effect ``partial_contact``): the block sits tilted
+        about its width axis in the CNC's holder, its trailing edge (the
+        rear, ``u = -L/2``) ``edge_drop_m`` further from the surface than
+        its leading edge (negative: the leading edge stands back). The CNC
+        still holds the face ``d`` below its first touch, so where the drop
+        exceeds the displacement only the leading part of the face touches:
+        less contact, less normal force at the same ``d``, a higher pressure
+        and a hotter contact under the same face-average temperature, and
+        the centre of pressure moved towards the touching edge. The imprints
+        are taken on the rubber rig's own fixture and stay aligned. 0: the
+        face parallel to the surface (the default).
     """
 
     rubber: Prony = dataclasses.field(default_factory=default_true_rubber)
@@ -440,6 +452,7 @@ class DragTestSpec:
     adhesion_mu: float = 0.0
     adhesion_log10_peak_m_s: float = -3.0
     adhesion_width_decades: float = 1.5
+    edge_drop_m: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.rubber, Prony):
@@ -469,7 +482,8 @@ class DragTestSpec:
             v = getattr(self, name)
             if not (_is_number(v) and v >= 0):
                 raise ValueError(f"drag test parameter {name} must be a number >= 0, got {v!r}")
-        for name in ("rubber_reference_C", "rubber_Tg_C", "ambient_C", "table_yaw_deg", "adhesion_log10_peak_m_s"):
+        for name in ("rubber_reference_C", "rubber_Tg_C", "ambient_C", "table_yaw_deg", "adhesion_log10_peak_m_s",
+                     "edge_drop_m"):
             if not _is_number(getattr(self, name)):
                 raise ValueError(f"drag test parameter {name} must be a finite number, got {getattr(self, name)!r}")
         if not 0 <= self.poisson_ratio <= 0.5:
@@ -768,10 +782,12 @@ def _mask_weight(valid: np.ndarray, step_m: float, ramp_m: float) -> np.ndarray:
 
 
 def _face_gap_m(spec: DragTestSpec, u_m: np.ndarray, v_m: np.ndarray) -> np.ndarray:
-    """Crown of the face: gap behind its centre, ``-s ln(1 - rho)`` (module docstring)."""
+    """Crown of the face, gap behind its centre ``-s ln(1 - rho)`` (module docstring), plus the tilt of
+    ``edge_drop_m`` (rising towards the trailing edge; a constant part is taken up by the first touch)."""
     rho = np.maximum(np.abs(2.0 * u_m[:, None] / spec.block_length_m),
                      np.abs(2.0 * v_m[None, :] / spec.block_width_m)) ** 2
-    return -spec.face_crown_m * np.log1p(-rho)
+    tilt = -spec.edge_drop_m * u_m[:, None] / spec.block_length_m
+    return -spec.face_crown_m * np.log1p(-rho) + tilt
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -794,8 +810,6 @@ class DragSurface:
         Non-joint share of each footprint.
     z_form_m : ndarray
         The form on the contact grid, rows along x.
-    face_gap_m : ndarray
-        Crown of the face on the contact grid of one footprint.
     u_m, v_m : ndarray
         Offsets of those cells from the block centre.
     """
@@ -806,13 +820,18 @@ class DragSurface:
     C_m4: np.ndarray
     psd_valid_fraction: np.ndarray
     z_form_m: np.ndarray
-    face_gap_m: np.ndarray
     u_m: np.ndarray
     v_m: np.ndarray
 
     @property
     def x_station_m(self) -> np.ndarray:
         return self.line.x_station_m
+
+    @property
+    def face_gap_m(self) -> np.ndarray:
+        """Crown and tilt of the face on the contact grid of one footprint (from the spec: a surface
+        given another spec's tilt takes it)."""
+        return _face_gap_m(self.spec, self.u_m, self.v_m)
 
     @classmethod
     def prepare(cls, section: Section, line: DragLine, spec: DragTestSpec) -> DragSurface:
@@ -868,7 +887,7 @@ class DragSurface:
         # validate_psd needs C > 0 (log-log interpolation); a masked bin can round to 0.
         floor = 1e-12 * np.max(C, axis=1, keepdims=True)
         C = np.maximum(C, floor)
-        return cls(line, spec, psd.q_radpm, C, frac, z_form, _face_gap_m(spec, u, v), u, v)
+        return cls(line, spec, psd.q_radpm, C, frac, z_form, u, v)
 
     def loaded(self, displacement_m: float) -> LoadedDrag:
         """Contact, normal force and the friction table at a vertical displacement."""
@@ -952,25 +971,18 @@ class LoadedDrag:
         cp_v = (press.sum(axis=1) @ surface.v_m) / weight
         cp_z = (press * windows).sum(axis=(1, 2)) / weight
 
-        # Friction table over log10(v aT): the slowest feed at the hottest contact to the
-        # fastest feed at the coldest rubber (ambient less any warm-up deficit).
-        speeds = np.asarray(spec.speeds_m_min) * M_MIN_TO_M_S
-        lo = math.log10(speeds.min()) + float(spec.log10_aT(spec.ambient_C + spec.max_rise_K))
-        hi = math.log10(speeds.max()) + float(spec.log10_aT(spec.ambient_C - spec.warmup_deficit_K))
-        step = spec.table_step_decades
-        n_v = max(4, int(math.ceil((hi - lo) / step - _COUNT_SLACK)) + 1)
-        lv = lo + np.arange(n_v) * step
-        mu = np.empty((line.n_stations, n_v))
-        for i in range(line.n_stations):
-            for k in range(n_v):
-                mu[i, k] = persson_friction(surface.q_radpm, surface.C_m4[i], spec.rubber, 10.0 ** lv[k],
-                                            float(sigma0[i]), params=spec.persson).mu
-        if not np.all(mu > 0):
-            raise ValueError("Persson's mu came out non-positive: check the rubber and the texture")
-        spline = interpolate.CubicSpline(lv, np.log(mu).T, axis=0)
-
+        lv, mu, spline = _friction_table(surface, sigma0)
         k, c, m, f_n = _block_dynamics(spec, d, float(fraction.mean()))
         return cls(surface, d, fraction, fz, sigma0, cp_u, cp_v, cp_z, lv, mu, k, c, m, f_n, spline)
+
+    def at_pressure(self, factor: float) -> LoadedDrag:
+        """The same contact with Persson's table at ``factor`` times every station's pressure (a model
+        whose pressure is wrong by that factor; the diagnosis trials' estimate)."""
+        if not (_is_number(factor) and factor > 0):
+            raise ValueError(f"a pressure factor must be a positive number, got {factor!r}")
+        sigma0 = self.sigma0_Pa * float(factor)
+        lv, mu, spline = _friction_table(self.surface, sigma0)
+        return dataclasses.replace(self, sigma0_Pa=sigma0, log10_v_red=lv, mu_table=mu, _spline=spline)
 
     def with_run_spec(self, spec: DragTestSpec) -> LoadedDrag:
         """The same contact and friction table, simulated with another spec's run-time parameters.
@@ -1011,6 +1023,25 @@ class LoadedDrag:
     def at_stations(self, values: np.ndarray, x_m) -> np.ndarray:
         """Linear interpolation of a per-station array at block positions (clamped)."""
         return np.interp(x_m, self.x_station_m, values)
+
+
+def _friction_table(surface: DragSurface, sigma0_Pa: np.ndarray):
+    """Persson's ``mu`` per station over ``log10(v aT)``: the slowest feed at the hottest contact to the
+    fastest feed at the coldest rubber (ambient less any warm-up deficit); nodes, table and spline."""
+    spec, line = surface.spec, surface.line
+    speeds = np.asarray(spec.speeds_m_min) * M_MIN_TO_M_S
+    lo = math.log10(speeds.min()) + float(spec.log10_aT(spec.ambient_C + spec.max_rise_K))
+    hi = math.log10(speeds.max()) + float(spec.log10_aT(spec.ambient_C - spec.warmup_deficit_K))
+    step = spec.table_step_decades
+    n_v = max(4, int(math.ceil((hi - lo) / step - _COUNT_SLACK)) + 1)
+    lv = lo + np.arange(n_v) * step
+    mu = np.empty((line.n_stations, n_v))
+    for k in range(n_v):
+        mu[:, k] = persson_friction_batch(surface.q_radpm, surface.C_m4, spec.rubber, 10.0 ** lv[k], sigma0_Pa,
+                                          params=spec.persson)
+    if not np.all(mu > 0):
+        raise ValueError("Persson's mu came out non-positive: check the rubber and the texture")
+    return lv, mu, interpolate.CubicSpline(lv, np.log(mu).T, axis=0)
 
 
 def _block_dynamics(spec: DragTestSpec, d: float, mean_fraction: float) -> tuple[float, float, float, float]:

@@ -139,6 +139,7 @@ MICRO_EFFECTS = {
     "rubber_tg": ({"tg_C": ("rubber_Tg_C", None)}, ("tg_C",)),
     "adhesion": ({"mu": ("adhesion_mu", None), "log10_peak_speed_m_s": ("adhesion_log10_peak_m_s", None),
                   "width_decades": ("adhesion_width_decades", None)}, ("mu",)),
+    "partial_contact": ({"edge_drop_mm": ("edge_drop_m", MM)}, ("edge_drop_mm",)),
 }
 
 

@@ -1,0 +1,125 @@
+"""The contact share of a tread-block face tilted on the force table, from the block's imprints.
+
+The imprints (paint prints of the block pressed ``d`` onto paper on the
+rubber rig's fixture) give the aligned face's contact fraction ``F(d) =
+A(d) / (L W)`` at a few displacements. A crowned face touches first at its
+centre and the print grows towards the edges, so this module describes the
+face by the gap ``G(rho)`` behind its first touch of the point whose *area
+rank* is ``rho`` (the share of the face inside the centred rectangle, of the
+face's aspect, through the point): contact at ``d`` covers the ranks with
+``G(rho) < d``, so ``G`` is the inverse of ``F``. Between and beyond the
+imprints the uncovered share ``1 - F`` is taken to fall geometrically with
+the displacement (``log(1 - F)`` piecewise linear through ``(0, 0)`` and the
+imprints, the last segment extrapolated): the law of a face whose crown
+grows logarithmically towards the edges, and an interpolation that never
+leaves ``[0, 1)``.
+
+A block tilted about its width axis by an edge drop ``e`` (its trailing edge
+``e`` further from the surface than its leading edge) has the gap
+``G(rho) - e s / 2`` with ``s = 2 u / L`` the normalised position along the
+drag. The CNC holds the face ``d`` below its first touch, so the contact is
+where that gap lies less than ``d`` above its minimum (:meth:`TiltedFace.fraction`).
+In the normalised coordinates the block's length and width drop out: the
+aspect enters only through the rectangles, which the ranks already carry.
+The fraction depends on ``|e|`` only (the face is symmetric).
+
+What this leaves out: the surface's own form under the block (the prints
+are on paper; the estimate's pressure makes the same assumption) and the
+shape of the real crown beyond "rectangles growing from the centre".
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["TiltedFace"]
+
+#: A fraction this close to 1 is treated as full contact (log(1 - F) stays finite).
+_FULL = 1.0 - 1e-9
+
+
+class TiltedFace:
+    """Contact fraction of a crowned face at a displacement and an edge drop.
+
+    Parameters
+    ----------
+    displacements_m : array_like
+        Displacements of the imprints, m (positive, distinct).
+    fractions : array_like
+        Their contact area over the face area ``L W`` (in ``(0, 1]``,
+        growing with the displacement).
+    n_grid : int
+        Cells per side of the normalised face grid (200: the fraction to
+        about 0.5 %).
+
+    Raises
+    ------
+    ValueError
+        Naming the field: no imprint, a non-positive displacement, a
+        fraction outside ``(0, 1]`` or one that does not grow with the
+        displacement.
+    """
+
+    def __init__(self, displacements_m, fractions, n_grid: int = 200):
+        d = np.asarray(displacements_m, dtype=np.float64).ravel()
+        f = np.asarray(fractions, dtype=np.float64).ravel()
+        if d.size == 0 or d.size != f.size:
+            raise ValueError("a tilted face needs one contact fraction per imprint displacement (at least one)")
+        if not np.all(np.isfinite(d)) or np.any(d <= 0):
+            raise ValueError(f"imprint displacements must be positive, got {d.tolist()}")
+        if not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f > 1 + 1e-6):
+            raise ValueError(f"imprint contact fractions (area over the face's L W) must lie in (0, 1], got "
+                             f"{f.tolist()}")
+        order = np.argsort(d)
+        d, f = d[order], np.minimum(f[order], _FULL)
+        if np.any(np.diff(d) <= 0):
+            raise ValueError(f"imprint displacements must be distinct, got {d.tolist()}")
+        if np.any(np.diff(f) <= 0):
+            raise ValueError(f"imprint contact fractions must grow with the displacement, got {f.tolist()} at "
+                             f"{(d * 1e3).tolist()} mm")
+        if not (isinstance(n_grid, int) and n_grid >= 20):
+            raise ValueError(f"n_grid must be an integer >= 20, got {n_grid!r}")
+        self._d = np.concatenate([[0.0], d])
+        self._log_open = np.log1p(-np.concatenate([[0.0], f]))  # log(1 - F), decreasing from 0
+        s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
+        ss, tt = np.meshgrid(s, s, indexing="ij")
+        self._s = ss
+        self._gap = self.gap_of_rank(np.maximum(np.abs(ss), np.abs(tt)) ** 2)
+        self._cache: dict = {}
+
+    def aligned_fraction(self, displacement_m) -> np.ndarray:
+        """``F(d)`` of the aligned face (the interpolation of the module docstring)."""
+        d = np.asarray(displacement_m, dtype=np.float64)
+        x, y = self._d, self._log_open
+        slope = (y[-1] - y[-2]) / (x[-1] - x[-2])
+        log_open = np.where(d <= x[-1], np.interp(d, x, y), y[-1] + slope * (d - x[-1]))
+        return -np.expm1(np.where(d > 0, log_open, 0.0))
+
+    def gap_of_rank(self, rho) -> np.ndarray:
+        """``G(rho)``: the displacement at which the aligned contact reaches area rank ``rho``, m."""
+        rho = np.clip(np.asarray(rho, dtype=np.float64), 0.0, _FULL)
+        y = np.log1p(-rho)
+        x, yk = self._d, self._log_open
+        slope = (yk[-1] - yk[-2]) / (x[-1] - x[-2])
+        inside = np.interp(-y, -yk, x)  # -log(1 - F) increases with d
+        return np.where(y >= yk[-1], inside, x[-1] + (y - yk[-1]) / slope)
+
+    def fraction(self, displacement_m: float, edge_drop_m: float) -> float:
+        """Share of the face in contact at ``d`` below the first touch with the edge drop ``e``."""
+        d, e = float(displacement_m), abs(float(edge_drop_m))
+        if not (math.isfinite(d) and d > 0 and math.isfinite(e)):
+            raise ValueError(f"a contact fraction needs a positive displacement and a finite edge drop, got {d!r}, "
+                             f"{edge_drop_m!r}")
+        key = (round(d, 12), round(e, 12))
+        if key not in self._cache:
+            h = self._gap - 0.5 * e * self._s
+            self._cache[key] = float(np.mean(h - h.min() < d))
+        return self._cache[key]
+
+    def pressure_ratio(self, displacement_m: float, edge_drop_m: float) -> float:
+        """How much smaller the tilted contact is than the aligned one (>= 1): the factor on a pressure
+        taken as the load over the aligned imprint's area, and on the contact's temperature rise under
+        the same face-average temperature."""
+        return self.fraction(displacement_m, 0.0) / self.fraction(displacement_m, edge_drop_m)
