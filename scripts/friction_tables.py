@@ -12,6 +12,7 @@ from roadtex.friction.study import (
     study_tables,
 )
 from roadtex.logs import log_to
+from roadtex.provenance import provenance, write_sidecar
 from roadtex.tables.diagnosis_tables import micro_extended_columns
 from roadtex.tables.friction_tables import write_friction_table
 from roadtex.tables.markdown import write_table
@@ -27,9 +28,12 @@ with log_to(snakemake.log[0]) as log:
         tables = micro_extended_columns(tables, pd.read_parquet(snakemake.input.extended[0]), experiments,
                                         study_layout(estimates, p.tables["resolution_displacement_mm"]),
                                         p.micro_model)
+    made_by = provenance(snakemake.config, snakemake.scriptdir)
     for name, (df, title, notes) in tables.items():
         write = write_table if name == "friction_models" else write_friction_table
         write(df, out / f"{name}.csv", out / f"{name}.md", title, notes)
+        if name in p.names:
+            write_sidecar(made_by, out / f"{name}.json", table=f"{name}.csv")
         log.info("%s: %d rows", name, len(df))
     write_table(conditions, snakemake.output.conditions_csv, snakemake.output.conditions_md, CONDITIONS_TITLE,
                 CONDITIONS_NOTE)

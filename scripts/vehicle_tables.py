@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from roadtex.logs import log_to
+from roadtex.provenance import provenance, write_sidecar
 from roadtex.tables.markdown import write_table
 from roadtex.tables.vehicle_tables import (comparison_params, load_run, load_study_runs, on_section, run_summary,
                                            study_tables, write_vehicle_table)
@@ -13,6 +14,7 @@ with log_to(snakemake.log[0]) as log:
     runs, measured = load_study_runs(snakemake.input.runs, snakemake.input.measured, comp["exclude_start_m"])
     log.info("%d simulations, %d measured runs", len(runs), len(measured))
     out = Path(snakemake.output[0]).parent
+    made_by = provenance(snakemake.config, snakemake.scriptdir)
     extended = None
     if snakemake.input.extended:
         # The diagnosis's extended model for Table 4's held-out columns.
@@ -21,6 +23,7 @@ with log_to(snakemake.log[0]) as log:
     for name, (df, title, notes, used) in study_tables(runs, measured, p.qc_roads, p.trailer_roads, p.study, comp,
                                                        p.tables, extended, p.training_repeats).items():
         write_vehicle_table(df, out / f"{name}.csv", out / f"{name}.md", title, notes, params=used)
+        write_sidecar(made_by, out / f"{name}.json", table=f"{name}.csv")
         log.info("%s: %d rows", name, len(df))
     summary = run_summary(runs)
     write_table(summary, snakemake.output.runs_csv, snakemake.output.runs_md, "Vehicle runs: stability and cost",

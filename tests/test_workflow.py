@@ -93,6 +93,19 @@ def test_vehicle_artefacts(generated):
     assert (t4.filter(like="max_abs_offset_mm") < 100).all().all()
     for name in ("table2_tyre_resolution", "quarter_car_speed", "table5_trailer_sim_vs_1mm_sim"):
         assert (r / "tables" / f"{name}.md").read_text().startswith("# ")
+    # every thesis table names the config, the seed, the package versions and the commit that made it
+    seed = yaml.safe_load((REPO / "config" / "test.yaml").read_text()).get(
+        "seed", yaml.safe_load((REPO / "config" / "config.yaml").read_text())["seed"])  # test.yaml merges over it
+    sidecars = sorted((r / "tables").glob("table[2-9]_*.json"))
+    assert [p.stem for p in sidecars] == sorted(p.stem for p in (r / "tables").glob("table[2-9]_*.csv"))
+    assert len(sidecars) == 8
+    for path in sidecars:
+        side = json.loads(path.read_text())
+        assert side["table"] == f"{path.stem}.csv" and side["seed"] == seed
+        assert side["config"]["seed"] == seed and len(side["config_sha256"]) == 64
+        assert side["packages"]["snakemake"] and side["packages"]["roadtex"]
+        assert side["git"]["commit"] is None or len(side["git"]["commit"]) == 40
+    assert len({json.loads(p.read_text())["config_sha256"] for p in sidecars}) == 1
     series = pd.read_parquet(r / "vehicle" / "trailer" / "1mm_5kmh_standard" / "series.parquet")
     assert {"left_fz_N", "right_fz_N", "left_angle_rad", "distance_m"} <= set(series.columns)
     meta = json.loads((r / "vehicle" / "trailer" / "1mm_5kmh_standard" / "run.json").read_text())

@@ -352,7 +352,11 @@ VEHICLE_TABLES = (
 def vehicle_targets():
     if not VEHICLE_SECTIONS:
         return []
-    out = [f"results/tables/{t}.{ext}" for t in VEHICLE_TABLES for ext in ("csv", "md")]
+    out = [
+        f"results/tables/{t}.{ext}"
+        for t in VEHICLE_TABLES
+        for ext in ("csv", "md", "json")
+    ]
     out += ["results/tables/vehicle_runs.csv", "results/tables/vehicle_runs.md"]
     return out + vehicle_figures()
 
@@ -557,7 +561,9 @@ def friction_targets():
     if not FRICTION_SURFACES:
         return []
     out = [
-        f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")
+        f"results/tables/{t}.{ext}"
+        for t in FRICTION_TABLES
+        for ext in ("csv", "md", "json")
     ]
     out += [
         f"results/tables/{t}.{ext}"

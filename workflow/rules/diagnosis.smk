@@ -131,7 +131,6 @@ if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
 
     rule validate_diagnosis:
         input:
-            effects=f"{CAMPAIGN_DIR}/truth/effects.yaml",
             **(
                 {"macro": "results/diagnosis/macro.json"}
                 if MACRO_PLAN is not None
@@ -142,6 +141,7 @@ if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
                 if MICRO_PLAN is not None
                 else {}
             ),
+            effects=f"{CAMPAIGN_DIR}/truth/effects.yaml",
         output:
             csv="results/tables/diagnosis_validation.csv",
             md="results/tables/diagnosis_validation.md",

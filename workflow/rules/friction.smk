@@ -169,7 +169,11 @@ rule friction_tables:
         ),
         extended=micro_extended_files(),
     output:
-        [f"results/tables/{t}.{ext}" for t in FRICTION_TABLES for ext in ("csv", "md")],
+        [
+            f"results/tables/{t}.{ext}"
+            for t in FRICTION_TABLES
+            for ext in ("csv", "md", "json")
+        ],
         models_csv="results/tables/friction_models.csv",
         models_md="results/tables/friction_models.md",
         conditions_csv="results/tables/friction_conditions.csv",

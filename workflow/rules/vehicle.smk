@@ -48,7 +48,11 @@ rule vehicle_tables:
         measured=measured_run_files(),
         extended=extended_run_files(),
     output:
-        [f"results/tables/{t}.{ext}" for t in VEHICLE_TABLES for ext in ("csv", "md")],
+        [
+            f"results/tables/{t}.{ext}"
+            for t in VEHICLE_TABLES
+            for ext in ("csv", "md", "json")
+        ],
         runs_csv="results/tables/vehicle_runs.csv",
         runs_md="results/tables/vehicle_runs.md",
     log:
