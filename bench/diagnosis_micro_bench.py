@@ -138,7 +138,7 @@ def run_case(trial: MicroTrial, case: dict, contact: MicroTrial | None = None) -
     return row
 
 
-def main(n_cases: int = 50, out: str | None = None) -> pd.DataFrame:
+def main(n_cases: int = 56, out: str | None = None) -> pd.DataFrame:
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
     site = build_site(cfg["campaign"], cfg["seed"])
     spec = ft.DragTestSpec(true_step_m=0.1e-3, scan_targets=ScanTargetsSpec())
@@ -156,10 +156,10 @@ def main(n_cases: int = 50, out: str | None = None) -> pd.DataFrame:
     path.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(path, index=False)
     det = df[df["detectable"]]
+    nulls = df[df["kind"].isin(["null", "contact_null"])]
     print(f"\nhit rate {det['hit'].mean():.2f} over {len(det)} detectable cases; false claims "
           f"{int(df['false_claim'].sum())} of {len(df)}; inherent claims {int(df['inherent_claim'].sum())}; "
-          f"nulls with a false claim {int(df[df['kind'] == 'null']['false_claim'].sum())} of "
-          f"{int((df['kind'] == 'null').sum())}")
+          f"nulls with a false claim {int(nulls['false_claim'].sum())} of {len(nulls)}")
     for kind, g in df.groupby("kind"):
         print(f"  {kind:24s} n {len(g):2d} hits {int(g['hit'].sum()):2d} false {int(g['false_claim'].sum()):2d} "
               f"param error median {g['max_param_rel_error'].median():.2f} max {g['max_param_rel_error'].max():.2f}")
@@ -168,4 +168,4 @@ def main(n_cases: int = 50, out: str | None = None) -> pd.DataFrame:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 50, sys.argv[2] if len(sys.argv) > 2 else None)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 56, sys.argv[2] if len(sys.argv) > 2 else None)

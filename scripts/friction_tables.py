@@ -4,13 +4,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from roadtex.friction.study import (
-    CONDITIONS_NOTE,
-    CONDITIONS_TITLE,
-    load_estimates,
-    study_layout,
-    study_tables,
-)
+from roadtex.friction.study import CONDITIONS_NOTE, CONDITIONS_TITLE, load_estimates, study_layout, study_tables
 from roadtex.logs import log_to
 from roadtex.provenance import provenance, write_sidecar
 from roadtex.tables.diagnosis_tables import micro_extended_columns

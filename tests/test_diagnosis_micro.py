@@ -103,6 +103,22 @@ def test_a_tilted_block_is_found_with_its_edge_drop():
     assert report["error_after_pct"] < report["error_before_pct"]
 
 
+def test_a_tilt_raises_the_pressure_and_the_temperature_by_the_lost_contact_share():
+    records = _contact_records()
+    case = next(c for c in micro.micro_cases(records, CFG, MODEL) if c.meta["displacement_mm"] == 1.0)
+    r = case.meta["record"]
+    state = {**micro.BASE_STATE, "edge_drop_m": 3e-3}
+    ratio = r.face.pressure_ratio(1e-3, 3e-3)
+    assert ratio > 1.4  # under two thirds of the aligned contact touches
+    # The contact ran hotter by (r - 1) times the frames' rise ...
+    np.testing.assert_allclose(micro._temperature(case, state) - micro._temperature(case, micro.BASE_STATE),
+                               (ratio - 1.0) * (r.T_after_C - r.T_before_C))
+    # ... and the estimate is the one at r times its pressure (here mu ~ sigma0^-0.15), at that temperature.
+    hot = {**micro.BASE_STATE, "master_shift_decades": float(
+        micro._shifts(case, state)[0][0] - micro._shifts(case, micro.BASE_STATE)[0][0])}
+    np.testing.assert_allclose(micro.predict(case, state), micro.predict(case, hot) * ratio ** -0.15, rtol=2e-3)
+
+
 def test_an_aligned_block_claims_no_partial_contact():
     report, _ = _diagnose(_measured(_contact_records(), {}))
     assert report["accepted"] == []

@@ -365,6 +365,10 @@ def test_persson_batch_is_the_single_call_exactly():
     np.testing.assert_array_equal(batch, single)
     with pytest.raises(ValueError, match="sigma0_Pa"):
         persson_friction_batch(q, rows, rubber, 0.05, [SIGMA0_PA, -1.0, SIGMA0_PA])
+    with pytest.raises(ValueError, match="one per PSD"):
+        persson_friction_batch(q, rows, rubber, 0.05, [SIGMA0_PA, SIGMA0_PA])
+    with pytest.raises(ValueError, match="at least one"):
+        persson_friction_batch(q, np.empty((0, q.size)), rubber, 0.05, SIGMA0_PA)
 
 
 def test_persson_mu_is_dimensionless():

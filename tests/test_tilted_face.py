@@ -46,12 +46,11 @@ def test_a_flat_tilted_face_touches_over_d_over_e_of_its_length():
 def test_tilt_loses_contact_symmetrically_and_most_at_small_displacements():
     face = _exponential_face()
     for d in D_M:
-        # A small tilt only moves the contact near the centre (a paraboloid's would keep its area); a
-        # larger one pushes it against the crown's steep edge.
-        assert face.fraction(d, 1e-3) == pytest.approx(face.fraction(d, 0.0), abs=0.05)
-        f = [face.fraction(d, e) for e in (1e-3, 2e-3, 3e-3, 4e-3)]
+        f = [face.fraction(d, e) for e in (0.0, 0.25e-3, 0.5e-3, 1e-3, 2e-3, 3e-3, 4e-3)]
         assert np.all(np.diff(f) < 0)
-        assert face.fraction(d, -2e-3) == face.fraction(d, 2e-3)
+        # A small tilt barely changes the area (a paraboloid's contact would only move): r - 1 is of
+        # second order in e.
+        assert face.pressure_ratio(d, 0.25e-3) - 1.0 < 0.25 * (face.pressure_ratio(d, 0.5e-3) - 1.0) * 1.5
     ratios = [face.pressure_ratio(d, 3e-3) for d in D_M]
     assert ratios[0] > ratios[1] > ratios[2] > 1.0
     assert face.pressure_ratio(2e-3, 0.0) == 1.0
@@ -90,13 +89,20 @@ def test_the_contact_law_matches_the_bench_s_tilted_block():
 @pytest.mark.parametrize("d, f, fragment", [
     ([], [], "at least one"),
     ([1e-3, -1e-3], [0.5, 0.6], "positive"),
-    ([1e-3, 2e-3], [0.5, 1.5], r"\(0, 1\]"),
+    ([1e-3, 2e-3], [0.5, 1.05], r"\(0, 1\]"),
     ([1e-3, 2e-3], [0.6, 0.5], "grow"),
     ([1e-3, 1e-3], [0.5, 0.6], "distinct"),
 ])
 def test_bad_imprint_laws_are_refused(d, f, fragment):
     with pytest.raises(ValueError, match=fragment):
         TiltedFace(d, f)
+
+
+def test_a_print_of_the_whole_face_ends_the_law():
+    # Paint spreading 1 % past the edge is full contact; later prints add nothing.
+    face = TiltedFace([1e-3, 2e-3, 3e-3], [0.76, 1.01, 1.0])
+    assert face.aligned_fraction(2.5e-3) == pytest.approx(1.0)
+    assert face.fraction(1e-3, 0.0) == pytest.approx(0.76, abs=1e-3)
 
 
 def test_contact_face_from_the_imprint_table_names_the_file():

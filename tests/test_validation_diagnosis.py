@@ -35,3 +35,11 @@ def test_found_missed_false_claims_and_inherent_causes():
 def test_a_stage_that_did_not_run_diagnoses_nothing():
     t = score_diagnosis(EFFECTS, {"macro": None, "micro": None})
     assert set(t["verdict"]) == {"not diagnosed", "no candidate"}
+
+
+def test_a_tilt_is_scored_by_its_size():
+    effects = {"micro": [{"name": "partial_contact", "edge_drop_mm": -3.8}]}
+    micro = {"accepted": [_verdict("partial_contact", edge_drop_mm=4.1)]}
+    row = score_diagnosis(effects, {"micro": micro}).iloc[0]
+    assert row.verdict == "found" and row.true_value == 3.8 and row.found_value == 4.1
+    assert "which edge" in row.note

@@ -47,8 +47,8 @@ candidate                  extension                                      parame
                            (:class:`~roadtex.friction.tilted_face.TiltedFace`)
 ========================== ============================================== ==========================
 
-With a tilt the prediction takes ``T = T_before + r (T - T_before)`` and the
-estimate at the pressure ``r sigma0`` (the record's pressure table: the
+With a tilt the prediction takes the temperature ``(r - 1) (T_after -
+T_before)`` hotter and the estimate at the pressure ``r sigma0`` (the record's pressure table: the
 estimate's ratio at pressure factors, at the study's shift, applied at any
 other shift, as the sub-resolution ratio is).
 
@@ -284,8 +284,10 @@ def _temperature(case: Case, state: Mapping) -> np.ndarray:
         T = r.T_after_C - (r.T_after_C - r.T_before_C) * np.exp(-case.meta["sliding_m"] / L)
     if state["edge_drop_m"] is None:
         return T
-    # The same face average over a smaller contact: the contact's rise over the before frame is larger.
-    return r.T_before_C + _contact_ratio(case, state) * (T - r.T_before_C)
+    # The same face average over a smaller contact: the contact ran hotter than the frames' rise says, by
+    # (r - 1) times that rise, whatever temperature the estimate took (with a cold start the frames'
+    # difference also holds the recovered deficit: an approximation).
+    return T + (_contact_ratio(case, state) - 1.0) * (r.T_after_C - r.T_before_C)
 
 
 def _shifts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
@@ -627,6 +629,8 @@ class PartialContact(_MicroCandidate):
         lo, hi = (float(v) for v in edge_drop_range_mm)
         if not 0 <= lo < hi:
             raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must be two increasing lengths >= 0")
+        if not float(step_mm) > 0:
+            raise ValueError(f"diagnosis.micro.partial_contact.edge_drop_step_mm must be > 0, got {step_mm!r}")
         self.grid = np.arange(lo, hi + 1e-9, float(step_mm))
         if self.grid.size < 3:
             raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must span at least two steps")
@@ -645,6 +649,8 @@ class PartialContact(_MicroCandidate):
 
     def own_check(self, cases, params):
         if params["at_grid_edge"]:
+            if params["edge_drop_mm"] <= self.grid[0] and self.grid[0] == 0:
+                return "no tilt: the best edge drop is 0 (the aligned block)"
             return f"edge drop {params['edge_drop_mm']:.3g} mm at the edge of the searched range: not identified"
         for c in cases:
             p = math.log10(_contact_ratio(c, self.state_change(c, params)))

@@ -126,6 +126,7 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
     from roadtex.friction.study import estimate_column, estimate_params
 
     column = estimate_column(model["estimator"], model["rubber_model"])
+    faces: dict = {}
     native = {s: min(k[3] for k in estimates if k[0] == s) for s in {k[0] for k in estimates}}
     records = []
     for key in sorted(k for k in estimates if k[3] == native[k[0]]):
@@ -165,9 +166,18 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
                 # A flat window stays flat; elsewhere the continuation's ratio.
                 rows.append(np.where(np.isfinite(zero_safe), mu_ext / zero_safe, 1.0))
             fine = ShiftTable(fine_nodes(fine_cfg), np.vstack(rows))
-        pressure = face = None
-        if fine_cfg is not None and areas is not None:
-            face = contact_face(areas, sp.params["block_length_m"], sp.params["block_width_m"], areas_path)
+        pressure = None
+        if surface not in faces and fine_cfg is not None and areas is not None:
+            try:
+                faces[surface] = contact_face(areas, sp.params["block_length_m"], sp.params["block_width_m"],
+                                              areas_path)
+            except InputError as err:
+                # A print that is no contact law leaves this one candidate out, not the diagnosis.
+                faces[surface] = None
+                if progress:
+                    progress(f"partial-contact candidate left out: {err}")
+        face = faces.get(surface)
+        if face is not None:
             zero_safe = np.where(zero > 0, zero, np.nan)
             rows = []
             for lg in pressure_nodes(fine_cfg):

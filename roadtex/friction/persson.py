@@ -176,7 +176,8 @@ def persson_friction(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa: float, *,
 def persson_friction_batch(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa, *,
                            params: PerssonParams = PerssonParams()) -> np.ndarray:
     """:func:`persson_friction`'s ``mu`` for several spectra on one wavevector axis, each at its own
-    pressure, at one speed: the rubber's modulus (half the cost of a call) is evaluated once.
+    pressure, at one speed and the rubber's reference temperature (no ``temperature_C`` / ``aT``):
+    the rubber's modulus (half the cost of a call) is evaluated once.
 
     Parameters
     ----------
@@ -193,7 +194,12 @@ def persson_friction_batch(q_radpm, C_m4, rubber, v_m_s: float, sigma0_Pa, *,
     """
     _check_speed(v_m_s)
     rows = np.atleast_2d(np.asarray(C_m4, dtype=float))
-    sigma = np.broadcast_to(np.asarray(sigma0_Pa, dtype=float), (rows.shape[0],))
+    sigma = np.asarray(sigma0_Pa, dtype=float)
+    if rows.ndim != 2 or rows.shape[0] == 0:
+        raise ValueError(f"C_m4 must hold one PSD per row (at least one), got shape {rows.shape}")
+    if sigma.shape not in ((), (rows.shape[0],)):
+        raise ValueError(f"sigma0_Pa must be one pressure or one per PSD ({rows.shape[0]}), got shape {sigma.shape}")
+    sigma = np.broadcast_to(sigma, (rows.shape[0],))
     for s0 in sigma:
         _check_pressure(s0)
     q_nodes = validate_psd(q_radpm, rows[0])[0]

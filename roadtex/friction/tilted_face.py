@@ -17,11 +17,19 @@ leaves ``[0, 1)``.
 A block tilted about its width axis by an edge drop ``e`` (its trailing edge
 ``e`` further from the surface than its leading edge) has the gap
 ``G(rho) - e s / 2`` with ``s = 2 u / L`` the normalised position along the
-drag. The CNC holds the face ``d`` below its first touch, so the contact is
-where that gap lies less than ``d`` above its minimum (:meth:`TiltedFace.fraction`).
-In the normalised coordinates the block's length and width drop out: the
-aspect enters only through the rectangles, which the ranks already carry.
-The fraction depends on ``|e|`` only (the face is symmetric).
+drag. The CNC holds the face ``d`` below its first touch ``m = min_s (G(s^2)
+- e s / 2)`` (on the centre line, where a row's rank is least), so the
+contact is where that gap lies less than ``d`` above ``m``. A point ``(s,
+t)`` of rank ``max(s^2, t^2)`` touches when ``s^2 < F(g)`` and ``t^2 <
+F(g)`` with ``g = d + m + e s / 2``, so the share of the face in contact is
+the 1-D integral (:meth:`TiltedFace.fraction`)::
+
+    fraction = 1/2 int_{-1}^{1} [s^2 < F(g(s))] sqrt(F(g(s))) ds
+
+exactly ``F(d)`` without a tilt. In the normalised coordinates the block's
+length and width drop out: the aspect enters only through the rectangles,
+which the ranks already carry. The fraction depends on ``|e|`` only (the
+face is symmetric).
 
 What this leaves out: the surface's own form under the block (the prints
 are on paper; the estimate's pressure makes the same assumption) and the
@@ -38,6 +46,9 @@ __all__ = ["TiltedFace"]
 
 #: A fraction this close to 1 is treated as full contact (log(1 - F) stays finite).
 _FULL = 1.0 - 1e-9
+#: Imprint areas up to this much above the face (paint spreading past the edge, pixel error) count as
+#: full contact; more is no print of this face.
+_AREA_SLACK = 0.02
 
 
 class TiltedFace:
@@ -51,8 +62,9 @@ class TiltedFace:
         Their contact area over the face area ``L W`` (in ``(0, 1]``,
         growing with the displacement).
     n_grid : int
-        Cells per side of the normalised face grid (200: the fraction to
-        about 0.5 %).
+        Points of the integral along the drag (the midpoint rule over an
+        integrand with one or two steps: the fraction to about ``2 / n_grid``;
+        20001 by default).
 
     Raises
     ------
@@ -62,31 +74,33 @@ class TiltedFace:
         displacement.
     """
 
-    def __init__(self, displacements_m, fractions, n_grid: int = 200):
+    def __init__(self, displacements_m, fractions, n_grid: int = 20001):
         d = np.asarray(displacements_m, dtype=np.float64).ravel()
         f = np.asarray(fractions, dtype=np.float64).ravel()
         if d.size == 0 or d.size != f.size:
             raise ValueError("a tilted face needs one contact fraction per imprint displacement (at least one)")
         if not np.all(np.isfinite(d)) or np.any(d <= 0):
             raise ValueError(f"imprint displacements must be positive, got {d.tolist()}")
-        if not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f > 1 + 1e-6):
+        if not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f > 1 + _AREA_SLACK):
             raise ValueError(f"imprint contact fractions (area over the face's L W) must lie in (0, 1], got "
                              f"{f.tolist()}")
         order = np.argsort(d)
         d, f = d[order], np.minimum(f[order], _FULL)
         if np.any(np.diff(d) <= 0):
             raise ValueError(f"imprint displacements must be distinct, got {d.tolist()}")
+        # Past the first print of the whole face the law has nothing more to say.
+        full = np.flatnonzero(f >= _FULL)
+        if full.size:
+            d, f = d[:full[0] + 1], f[:full[0] + 1]
         if np.any(np.diff(f) <= 0):
             raise ValueError(f"imprint contact fractions must grow with the displacement, got {f.tolist()} at "
                              f"{(d * 1e3).tolist()} mm")
-        if not (isinstance(n_grid, int) and n_grid >= 20):
-            raise ValueError(f"n_grid must be an integer >= 20, got {n_grid!r}")
+        if not (isinstance(n_grid, int) and n_grid >= 100):
+            raise ValueError(f"n_grid must be an integer >= 100, got {n_grid!r}")
         self._d = np.concatenate([[0.0], d])
         self._log_open = np.log1p(-np.concatenate([[0.0], f]))  # log(1 - F), decreasing from 0
-        s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
-        ss, tt = np.meshgrid(s, s, indexing="ij")
-        self._s = ss
-        self._gap = self.gap_of_rank(np.maximum(np.abs(ss), np.abs(tt)) ** 2)
+        self._s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
+        self._gap_centre = self.gap_of_rank(self._s ** 2)  # G(s^2) on the centre line
         self._cache: dict = {}
 
     def aligned_fraction(self, displacement_m) -> np.ndarray:
@@ -114,12 +128,14 @@ class TiltedFace:
                              f"{edge_drop_m!r}")
         key = (round(d, 12), round(e, 12))
         if key not in self._cache:
-            h = self._gap - 0.5 * e * self._s
-            self._cache[key] = float(np.mean(h - h.min() < d))
+            m = float(np.min(self._gap_centre - 0.5 * e * self._s))
+            F = self.aligned_fraction(np.maximum(d + m + 0.5 * e * self._s, 0.0))
+            inside = self._s ** 2 < F
+            self._cache[key] = float(np.mean(np.where(inside, np.sqrt(F), 0.0)))
         return self._cache[key]
 
     def pressure_ratio(self, displacement_m: float, edge_drop_m: float) -> float:
-        """How much smaller the tilted contact is than the aligned one (>= 1): the factor on a pressure
+        """How much smaller the tilted contact is than the aligned one: the factor on a pressure
         taken as the load over the aligned imprint's area, and on the contact's temperature rise under
         the same face-average temperature."""
         return self.fraction(displacement_m, 0.0) / self.fraction(displacement_m, edge_drop_m)

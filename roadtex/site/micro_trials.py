@@ -133,6 +133,7 @@ class MicroTrial:
         law (the rig's imprint law ``1 - exp(-d / face_crown_m)``).
         """
         world = self.world(effects)
+        face = self.face if contact_cfg is not None else None  # one contact law (and its cache) for every run
         truth_adhesion = {}
         grid = position_grid(self.line.x_start_m, self.line.x_end_m, DRAG_STEP_M)
         deltas = np.arange(-12, 13) * 0.25
@@ -163,7 +164,7 @@ class MicroTrial:
                 truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
                                                                           + world.log10_aT(T))))
             positions, _ = surface_experiment(logs, grid)
-            pressure_loads = None
+            pressure_loads, fine_base = None, model_load  # the sub-resolution ratios are the aligned model's
             if contact_cfg is not None:
                 load = float(run_summary(logs)["fz_mean_N"].mean()) / float(model_load.fz_N.mean())
                 model_load = model_load.at_pressure(load)
@@ -178,7 +179,7 @@ class MicroTrial:
                 table = ShiftTable(deltas, np.vstack([model_load.mu(x, lv + dd) for dd in deltas]))
                 fine = None
                 if fine_loads:
-                    base = model_load.mu(x, lv)
+                    base = fine_base.mu(x, lv)
                     fine = ShiftTable(fine_nodes(fine_cfg), np.vstack([fl.mu(x, lv) / base for fl in fine_loads]))
                 pressure = None
                 if pressure_loads is not None:
@@ -186,8 +187,7 @@ class MicroTrial:
                     pressure = ShiftTable(pressure_nodes(contact_cfg),
                                           np.vstack([pl.mu(x, lv) / base for pl in pressure_loads]))
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
-                                           T_before, T_after, fine, pressure,
-                                           None if pressure is None else self.face))
+                                           T_before, T_after, fine, pressure, None if pressure is None else face))
         return records, {"adhesion": truth_adhesion}
 
     @property

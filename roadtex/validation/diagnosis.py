@@ -19,7 +19,7 @@ from collections.abc import Mapping
 
 import pandas as pd
 
-__all__ = ["COLUMNS", "INHERENT", "NAMING", "score_diagnosis"]
+__all__ = ["COLUMNS", "INHERENT", "NAMING", "SIZE_ONLY", "score_diagnosis"]
 
 #: Effect -> (stage, candidate name or a prefix ending in "[", true parameter key, found parameter key).
 NAMING = {
@@ -37,6 +37,8 @@ NAMING = {
     "adhesion": ("micro", "adhesion", "mu", "adhesion_mu"),
     "partial_contact": ("micro", "partial_contact", "edge_drop_mm", "edge_drop_mm"),
 }
+#: Effects whose diagnosis finds the size only (a tilt of either edge gives the same friction residual).
+SIZE_ONLY = {"partial_contact"}
 #: Causes the virtual world always has, whatever its configured effects (see the module notes).
 INHERENT = {"fine_texture": "the bench's friction truth is computed on a surface finer than the laser resolves",
             "rubber_warmup": "the tread heats along every run (flash heating) while the estimate takes the after "
@@ -103,9 +105,13 @@ def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> 
                 continue
             for i, ch, v in hits:
                 explained.add(i)
+                true = e.get(true_key)
+                note = None
+                if name in SIZE_ONLY and isinstance(true, (int, float)):
+                    true, note = abs(true), "size only: the residual does not tell which edge"
                 rows.append({"stage": stage, "channel": ch, "effect": name, "candidate": v["name"],
-                             "verdict": "found", "round": v["round"], "true_value": e.get(true_key),
-                             "found_value": _found(v, found_key)})
+                             "verdict": "found", "round": v["round"], "true_value": true,
+                             "found_value": _found(v, found_key), "note": note})
     for i, (stage, ch, v) in enumerate(accepted):
         if i in explained:
             continue

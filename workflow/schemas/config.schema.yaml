@@ -801,7 +801,7 @@ properties:
                 default: [0.0, 5.0]
                 description: "Edge drops searched (refined by a parabola); a fit at an edge, the aligned block included, is not identified and is rejected."
               edge_drop_step_mm: {type: number, exclusiveMinimum: 0, default: 0.25, description: Grid step of the edge drop.}
-              max_pressure_factor: {type: number, exclusiveMinimum: 1, default: 3.0, description: "Largest factor on the estimate's pressure tabulated (the aligned over the tilted contact); a fit needing more is rejected."}
+              max_pressure_factor: {type: number, exclusiveMinimum: 1, default: 3.0, description: "Factor on the estimate's pressure (the aligned over the tilted contact) the table reaches at least (its last step may pass it); a fit needing more than the table holds is rejected."}
               pressure_step_decades: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Step of the pressure table in decades (log-linear between steps; each one estimate per run). The table starts one step below 1."}
 
 $defs:

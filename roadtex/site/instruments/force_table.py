@@ -31,7 +31,8 @@ surface the block *bears on* is the section's form at the block's scale,
 ``Section.heights(x, y, block_length / 2)`` (texture waves shorter than the
 block left out: those are Persson's), on a ``contact_step_m`` grid. At each
 1 mm station the CNC holds the face ``d`` below its first touch there (the
-z path an operator programs from the scan); every face cell is a Winkler
+z path an operator programs from the scan; with the effect ``partial_contact``
+the face is tilted, ``edge_drop_m``, and its first touch moves forward); every face cell is a Winkler
 column of stiffness ``E_c / h`` per unit area, so with the interference
 ``delta`` (positive in contact)::
 
@@ -830,7 +831,12 @@ class DragSurface:
     @property
     def face_gap_m(self) -> np.ndarray:
         """Crown and tilt of the face on the contact grid of one footprint (from the spec: a surface
-        given another spec's tilt takes it)."""
+        given another spec's tilt takes it; the grid is the prepared block's, so a spec with another
+        block is refused)."""
+        cs = self.spec.contact_step_m
+        if (abs(self.u_m.size * cs - self.spec.block_length_m) > 1e-9
+                or abs(self.v_m.size * cs - self.spec.block_width_m) > 1e-9):
+            raise ValueError("the spec's block or contact step differs from the prepared surface's: prepare it again")
         return _face_gap_m(self.spec, self.u_m, self.v_m)
 
     @classmethod
@@ -977,7 +983,12 @@ class LoadedDrag:
 
     def at_pressure(self, factor: float) -> LoadedDrag:
         """The same contact with Persson's table at ``factor`` times every station's pressure (a model
-        whose pressure is wrong by that factor; the diagnosis trials' estimate)."""
+        whose pressure is wrong by that factor; the diagnosis trials' estimate).
+
+        A model only: its ``sigma0_Pa`` is no longer ``fz / (fraction A)``, so
+        a run simulated with it would heat at the scaled pressure; the
+        measured world is built with :meth:`build`.
+        """
         if not (_is_number(factor) and factor > 0):
             raise ValueError(f"a pressure factor must be a positive number, got {factor!r}")
         sigma0 = self.sigma0_Pa * float(factor)
