@@ -24,6 +24,7 @@ include: "workflow/rules/road.smk"
 include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/friction.smk"
 include: "workflow/rules/diagnosis.smk"
+include: "workflow/rules/claims.smk"
 
 
 rule all:
@@ -38,3 +39,5 @@ rule all:
         vehicle_targets(),
         friction_targets(),
         diagnosis_targets(),
+        "results/tables/claims.csv",
+        "results/tables/claims.md",

@@ -106,6 +106,13 @@ def test_vehicle_artefacts(generated):
         assert side["packages"]["snakemake"] and side["packages"]["roadtex"]
         assert side["git"]["commit"] is None or len(side["git"]["commit"]) == 40
     assert len({json.loads(p.read_text())["config_sha256"] for p in sidecars}) == 1
+    # the thesis's conclusions against ours, every claim either judged or said to be open
+    claims = pd.read_csv(r / "tables" / "claims.csv")
+    assert len(claims) >= 10 and claims["claim"].is_unique
+    judged = claims.dropna(subset=["agree"])
+    assert len(judged) >= 5  # the test config's single displacements and scans leave some open
+    assert judged[~judged["agree"].astype(bool)]["reason"].str.contains("docs/").all()
+    assert (r / "tables" / "claims.md").read_text().startswith("# Claims scorecard")
     series = pd.read_parquet(r / "vehicle" / "trailer" / "1mm_5kmh_standard" / "series.parquet")
     assert {"left_fz_N", "right_fz_N", "left_angle_rad", "distance_m"} <= set(series.columns)
     meta = json.loads((r / "vehicle" / "trailer" / "1mm_5kmh_standard" / "run.json").read_text())

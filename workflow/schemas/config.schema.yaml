@@ -14,6 +14,17 @@ properties:
     default: 20240613
     description: Master seed of everything random (virtual site, instruments).
 
+  claims:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The claims scorecard (roadtex/tables/claims.py, results/tables/claims.{csv,md}).
+    properties:
+      thesis_tables_dir:
+        type: string
+        default: ../shared/thesis/tables
+        description: "The thesis's Tables 2-9 as CSV, relative to the workflow's folder (or absolute). Read when the rule runs; where the folder is not there the scorecard's thesis_tables column stays empty (a change of these files does not re-run the rule: --forcerun claims_scorecard)."
+
   campaign:
     type: object
     description: Where the measurements come from, and the virtual test site that generates them by default.
