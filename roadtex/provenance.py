@@ -8,11 +8,14 @@ lets a reader tell which study made the numbers without the run's log:
   two tables from one configuration carry the same digest;
 * ``seed``: the config's master seed;
 * ``python`` and ``packages``: the interpreter and the installed version of
-  every direct dependency of the ``roadtex`` distribution (its metadata's
-  requirements, so the list follows ``pyproject.toml``) and of ``roadtex``;
+  every direct dependency in the workflow's ``pyproject.toml`` (its
+  ``[project].dependencies``; the installed metadata of an editable install
+  can be older) and of ``roadtex``;
 * ``git``: the commit of the repository holding the workflow and whether its
-  tracked files differed from it (``dirty``); ``null`` with the reason when
-  there is no repository or no git (a release archive).
+  sources (``roadtex``, ``scripts``, ``workflow``, ``config``, the
+  ``Snakefile``, ``pyproject.toml``, untracked files included) differ from it
+  (``dirty``); ``null`` with the reason when there is no repository or no git
+  (a release archive).
 
 Nothing here is a timestamp or a path of its own (the config's paths are
 the user's): the same code, config and environment give the same sidecar.
@@ -22,21 +25,24 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import platform
 import re
 import subprocess
+import tomllib
 from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["config_digest", "git_state", "package_versions", "provenance", "write_sidecar"]
+__all__ = ["SOURCES", "config_digest", "git_state", "package_versions", "provenance", "write_sidecar"]
 
 #: Seconds a git query may take (a network file system can be slow; git itself is local).
 _GIT_TIMEOUT_S = 20
 
 
 def _canonical(config: Mapping) -> str:
-    return json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
+    # No default=: a value JSON cannot hold is refused, not written as its repr.
+    return json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def config_digest(config: Mapping) -> str:
@@ -44,17 +50,36 @@ def config_digest(config: Mapping) -> str:
     return hashlib.sha256(_canonical(config).encode()).hexdigest()
 
 
-def package_versions(distribution: str = "roadtex") -> dict[str, str | None]:
-    """Installed versions of ``distribution`` and of its direct requirements (None: not installed)."""
-    try:
-        requires = metadata.requires(distribution) or []
-    except metadata.PackageNotFoundError:
-        return {distribution: None}
+def _pyproject(directory: Path) -> Path | None:
+    for d in (directory, *directory.parents):
+        if (d / "pyproject.toml").is_file():
+            return d / "pyproject.toml"
+    return None
+
+
+def _requirement_name(req: str) -> str:
+    return re.split(r"[\s\[<>=!~;]", req.strip(), maxsplit=1)[0]
+
+
+def package_versions(directory: str | Path | None = None, distribution: str = "roadtex") -> dict[str, str | None]:
+    """Installed versions of ``distribution`` and of its direct dependencies (None: not installed).
+
+    The dependencies are those of the ``pyproject.toml`` at or above
+    ``directory`` when there is one, else the installed metadata's
+    (optional extras, the test tools, are left out either way).
+    """
     names = {distribution}
-    for req in requires:
-        if "extra ==" in req:  # optional extras (the test tools) are not what made a table
-            continue
-        names.add(re.split(r"[\s\[<>=!~;]", req, maxsplit=1)[0])
+    project = _pyproject(Path(directory)) if directory is not None else None
+    if project is not None:
+        with project.open("rb") as fh:
+            deps = tomllib.load(fh).get("project", {}).get("dependencies", [])
+        names.update(_requirement_name(r) for r in deps)
+    else:
+        try:
+            requires = metadata.requires(distribution) or []
+        except metadata.PackageNotFoundError:
+            requires = []
+        names.update(_requirement_name(r) for r in requires if "extra ==" not in r)
     out = {}
     for name in sorted(names, key=str.lower):
         try:
@@ -64,19 +89,27 @@ def package_versions(distribution: str = "roadtex") -> dict[str, str | None]:
     return out
 
 
+#: The workflow's sources: a change in any of them (untracked files included) makes the state dirty.
+SOURCES = ("roadtex", "scripts", "workflow", "config", "Snakefile", "pyproject.toml")
+
+
 def git_state(directory: str | Path) -> dict:
     """``{"commit", "dirty"}`` of the git repository holding ``directory``, or ``{"commit": None, "reason"}``."""
+    env = {**os.environ, "GIT_OPTIONAL_LOCKS": "0"}  # a status must not take the index lock of a running commit
+
     def git(*args):
         return subprocess.run(["git", "-C", str(directory), *args], capture_output=True, text=True,
-                              timeout=_GIT_TIMEOUT_S, check=False)
+                              timeout=_GIT_TIMEOUT_S, check=False, env=env)
 
     try:
         head = git("rev-parse", "HEAD")
+        if head.returncode != 0:
+            return {"commit": None, "reason": f"git rev-parse HEAD failed: {head.stderr.strip() or head.stdout.strip()}"}
+        top = git("rev-parse", "--show-toplevel")
+        status = git("-C", top.stdout.strip() or ".", "status", "--porcelain", "--", *SOURCES) \
+            if top.returncode == 0 else top
     except (OSError, subprocess.TimeoutExpired) as err:
-        return {"commit": None, "reason": f"git not available: {err}"}
-    if head.returncode != 0:
-        return {"commit": None, "reason": f"not a git repository: {head.stderr.strip() or head.stdout.strip()}"}
-    status = git("status", "--porcelain", "--untracked-files=no")
+        return {"commit": None, "reason": f"git not available: {type(err).__name__}"}
     dirty = None if status.returncode != 0 else bool(status.stdout.strip())
     return {"commit": head.stdout.strip(), "dirty": dirty}
 
@@ -94,10 +127,10 @@ def provenance(config: Mapping, directory: str | Path) -> dict:
         raise ValueError(f"config seed must be an integer, got {seed!r}")
     try:
         digest = config_digest(config)
-    except ValueError as err:
+    except (TypeError, ValueError) as err:
         raise ValueError(f"the config cannot be written as JSON: {err}") from err
     return {"config_sha256": digest, "seed": seed, "python": platform.python_version(),
-            "packages": package_versions(), "git": git_state(directory), "config": json.loads(_canonical(config))}
+            "packages": package_versions(directory), "git": git_state(directory), "config": json.loads(_canonical(config))}
 
 
 def write_sidecar(record: Mapping, path: str | Path, *, table: str | None = None) -> Path:

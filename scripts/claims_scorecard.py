@@ -9,7 +9,7 @@ from roadtex.tables.claims import CLAIMS_NOTE, CLAIMS_TITLE, read_thesis_tables,
 from roadtex.tables.markdown import write_table
 
 with log_to(snakemake.log[0]) as log:
-    ours = {Path(p).stem: pd.read_csv(p) for p in snakemake.input}
+    ours = {Path(p).stem: pd.read_csv(p) for p in snakemake.input.ours}
     thesis, message = read_thesis_tables(snakemake.params.thesis_dir)
     log.info(message)
     card = scorecard(ours, thesis)

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["CLAIMS", "CLAIMS_NOTE", "CLAIMS_TITLE", "COLUMNS", "Claim", "read_thesis_tables", "scorecard"]
+__all__ = ["CLAIMS", "CLAIMS_NOTE", "CLAIMS_TITLE", "COLUMNS", "Claim", "read_thesis_tables", "scorecard",
+           "thesis_files"]
 
 CLAIMS_TITLE = "Claims scorecard: the thesis's conclusions against this study"
 CLAIMS_NOTE = (
@@ -52,7 +54,15 @@ THESIS_FILES = {"table2_tyre_resolution": "table2_tyre_resolution.csv",
 
 
 class _Missing(Exception):
-    """A table or column the metric needs is not there (a stage that did not run)."""
+    """The study is too small for the metric: a table of a stage that did not run, or too few levels."""
+
+
+_LEVEL = {"road_": re.compile(r"^road_([0-9.]+)mm_pct$"), "res_": re.compile(r"^res_([0-9.]+)mm_pct$"),
+          "speed_": re.compile(r"^speed_([0-9.]+)kmh_pct$"), "disp": re.compile(r"^disp([0-9.]+)_estimation_pct$")}
+#: The thesis's quarter car became unstable above this speed (its section 2.1); the speed claim holds below it.
+STABLE_SPEED_KMH = 40.0
+#: The Eq. 22 error of a channel is "of the order of the claim" within this many points (ties, rounding).
+_TIE_POINTS = 0.5
 
 
 def _table(tables: Mapping, name: str) -> pd.DataFrame:
@@ -61,135 +71,215 @@ def _table(tables: Mapping, name: str) -> pd.DataFrame:
     return tables[name]
 
 
-def _whole(df: pd.DataFrame, channels) -> pd.DataFrame:
+def _require(df: pd.DataFrame, name: str, columns) -> None:
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ValueError(f"{name}: no column {missing[0]!r} (expected {list(columns)})")
+
+
+def _whole(df: pd.DataFrame, name: str, channels) -> pd.DataFrame:
     """Rows of the whole window (our tables) or all rows (the thesis's), for ``channels``, indexed by channel."""
+    _require(df, name, ["channel"])
     if "window" in df.columns:
         df = df[df["window"] == "whole"]
     df = df[df["channel"].isin(channels)]
     if df.empty:
-        raise _Missing("no rows of those channels")
+        raise ValueError(f"{name}: no rows of the channels {list(channels)}")
     return df
 
 
-def _columns(df: pd.DataFrame, prefix: str, suffix: str = "_pct") -> list[str]:
-    cols = [c for c in df.columns if c.startswith(prefix) and c.endswith(suffix)
-            and not any(k in c for k in ("spread", "offset", "heldout", "extended"))]
-    if not cols:
-        raise _Missing(f"no {prefix}*{suffix} columns")
-    return cols
+def _levels(df: pd.DataFrame, name: str, kind: str, at_least: int = 1) -> list[tuple[float, str]]:
+    """``(level, column)`` of the table's levels of ``kind`` (road step, scan step, speed, displacement), sorted."""
+    found = sorted((float(m.group(1)), c) for c in df.columns if (m := _LEVEL[kind].match(c)))
+    if not found:
+        raise ValueError(f"{name}: no {kind}<level> columns")
+    if len(found) < at_least:
+        raise _Missing(f"{name} has fewer than {at_least} levels of {kind.rstrip('_')}")
+    for _, c in found:
+        values = pd.to_numeric(df[c], errors="coerce")
+        if values.isna().all():
+            raise ValueError(f"{name}: column {c!r} holds no number")
+    return found
 
 
-def _mm(col: str) -> float:
-    return float(col.split("_")[1].removesuffix("mm"))
+def _failing(series: pd.Series, threshold: float) -> str:
+    bad = series[series >= threshold]
+    return ", ".join(f"{k} {v:.3g}" for k, v in bad.sort_values(ascending=False).items()) or "none"
 
 
-# --- metrics: (tables) -> (value, detail) -------------------------------------------------------
+def _unstable(df: pd.DataFrame) -> str:
+    if "unstable_runs" not in df.columns:
+        return ""
+    runs = df["unstable_runs"].dropna().astype(str)
+    runs = runs[runs.str.strip() != ""]
+    return f"; unstable runs: {', '.join(sorted(set(runs)))}" if len(runs) else ""
+
+
+# --- metrics: (tables) -> (value, detail[, holds]) ---------------------------------------------
 
 
 def speed_change_of_force_errors(tables):
-    df = _whole(_table(tables, "quarter_car_speed"), FORCES)
-    cols = _columns(df, "speed_")
-    if len(cols) < 2:
-        raise _Missing("fewer than two speeds")
-    spread = df.set_index("channel")[cols].max(axis=1) - df.set_index("channel")[cols].min(axis=1)
-    worst = spread.idxmax()
-    return float(spread.max()), f"largest change {worst} over {', '.join(c.split('_')[1] for c in cols)}"
+    name = "quarter_car_speed"
+    df = _whole(_table(tables, name), name, FORCES).set_index("channel")
+    levels = [(v, c) for v, c in _levels(df, name, "speed_") if v <= STABLE_SPEED_KMH]
+    if len(levels) < 2:
+        raise _Missing(f"fewer than two speeds up to {STABLE_SPEED_KMH:g} km/h")
+    cols = [c for _, c in levels]
+    spread = df[cols].max(axis=1) - df[cols].min(axis=1)
+    return (float(spread.max()), f"change over {' / '.join(f'{v:g}' for v, _ in levels)} km/h (up to the "
+            f"thesis's {STABLE_SPEED_KMH:g} km/h stability limit): {_failing(spread, 5.0)} at or over 5"
+            + _unstable(_table(tables, name)))
 
 
 def tyre_resolution_force_errors(tables):
-    df = _whole(_table(tables, "table2_tyre_resolution"), FORCES)
-    cols = _columns(df, "road_")
-    k = np.unravel_index(np.nanargmax(df[cols].to_numpy(dtype=float)), (len(df), len(cols)))
-    row = df.iloc[k[0]]
-    return float(row[cols[k[1]]]), f"{row['channel']}, {row['tyre_resolution']} tyre, {cols[k[1]]}"
+    name = "table2_tyre_resolution"
+    df = _whole(_table(tables, name), name, FORCES)
+    _require(df, name, ["tyre_resolution"])
+    cols = [c for _, c in _levels(df, name, "road_")]
+    long = df.melt(id_vars=["channel", "tyre_resolution"], value_vars=cols)
+    long["key"] = long["channel"] + " " + long["tyre_resolution"] + " " + long["variable"].str[5:-4]
+    series = long.set_index("key")["value"].astype(float)
+    return float(series.max()), f"at or over 5: {_failing(series, 5.0)}" + _unstable(df)
 
 
 def fz_growth(tables):
-    df = _whole(_table(tables, "table3_quarter_car_road_resolution"), FORCES).set_index("channel")
-    cols = sorted(_columns(df, "road_"), key=_mm)
-    if len(cols) < 2 or "Fz" not in df.index:
-        raise _Missing("fewer than two road steps or no Fz")
-    fz = df.loc["Fz", cols].to_numpy(dtype=float)
-    largest = df[cols[-1]].astype(float).idxmax()
+    name = "table3_quarter_car_road_resolution"
+    df = _whole(_table(tables, name), name, FORCES).set_index("channel")
+    levels = _levels(df, name, "road_", at_least=2)
+    first, last = levels[0][1], levels[-1][1]
+    if "Fz" not in df.index:
+        raise ValueError(f"{name}: no Fz row")
+    rise = (df[last] - df[first]).astype(float)
+    fz = df.loc["Fz", [c for _, c in levels]].to_numpy(dtype=float)
     grows = bool(np.all(np.diff(fz) > 0))
-    return (f"{fz[0]:.3g} -> {fz[-1]:.3g}",
-            f"Fz {' / '.join(f'{v:.3g}' for v in fz)} % at {' / '.join(f'{_mm(c):g}' for c in cols)} mm; "
-            f"{'grows' if grows else 'does not grow'}; largest force error at {_mm(cols[-1]):g} mm: {largest}",
-            grows and largest == "Fz")
+    largest = bool(rise["Fz"] >= rise.max() - _TIE_POINTS)
+    significant = bool(fz[-1] >= 10.0)  # the thesis calls its 22 % significant and 7-10 % small
+    detail = (f"Fz {' / '.join(f'{v:.3g}' for v in fz)} % at {' / '.join(f'{v:g}' for v, _ in levels)} mm "
+              f"({'grows' if grows else 'does not grow'}); rise {levels[0][0]:g} -> {levels[-1][0]:g} mm: "
+              + ", ".join(f"{k} {v:+.3g}" for k, v in rise.items()))
+    return f"{fz[0]:.3g} -> {fz[-1]:.3g}", detail, grows and largest and significant
 
 
 def qc_errors_at_10mm(tables):
-    df = _whole(_table(tables, "table3_quarter_car_road_resolution"), CHANNELS).set_index("channel")
-    col = "road_10mm_pct"
-    if col not in df.columns:
+    name = "table3_quarter_car_road_resolution"
+    df = _whole(_table(tables, name), name, CHANNELS).set_index("channel")
+    col = next((c for v, c in _levels(df, name, "road_") if math.isclose(v, 10.0)), None)
+    if col is None:
         raise _Missing("no 10 mm road")
-    return float(df[col].max()), f"largest: {df[col].astype(float).idxmax()}"
+    values = df[col].astype(float)
+    return float(values.max()), f"at or over 10: {_failing(values, 10.0)}"
 
 
 def trailer_change_with_resolution(tables):
-    df = _whole(_table(tables, "table4_trailer_sim_vs_experiment"), CHANNELS).set_index("channel")
-    cols = _columns(df, "road_")
-    if len(cols) < 2:
-        raise _Missing("fewer than two road resolutions")
-    spread = df[cols].max(axis=1) - df[cols].min(axis=1)
-    return float(spread.max()), f"largest change {spread.idxmax()} over {', '.join(f'{_mm(c):g}' for c in cols)} mm"
+    name = "table4_trailer_sim_vs_experiment"
+    df = _whole(_table(tables, name), name, CHANNELS).set_index("channel")
+    levels = _levels(df, name, "road_", at_least=2)
+    cols = [c for _, c in levels]
+    spread = (df[cols].max(axis=1) - df[cols].min(axis=1)).astype(float)
+    return (float(spread.max()), f"change over {' / '.join(f'{v:g}' for v, _ in levels)} mm, at or over 5: "
+            f"{_failing(spread, 5.0)}")
+
+
+def trailer_1mm_equals_5mm(tables):
+    name = "table4_trailer_sim_vs_experiment"
+    df = _whole(_table(tables, name), name, CHANNELS).set_index("channel")
+    cols = {v: c for v, c in _levels(df, name, "road_")}
+    if 1.0 not in cols or 5.0 not in cols:
+        raise _Missing("no 1 and 5 mm roads")
+    diff = (df[cols[5.0]] - df[cols[1.0]]).abs().astype(float)
+    others = diff.drop(index="Mz", errors="ignore")
+    return (float(others.max()), f"|5 mm - 1 mm|: {', '.join(f'{k} {v:.2g}' for k, v in diff.items())}",
+            bool(others.max() < 1.0 + _TIE_POINTS))
 
 
 def trailer_vs_1mm(tables):
-    df = _whole(_table(tables, "table5_trailer_sim_vs_1mm_sim"), CHANNELS).set_index("channel")
-    col = max(_columns(df, "road_"), key=_mm)
-    return float(df[col].max()), f"largest: {df[col].astype(float).idxmax()} at {_mm(col):g} mm"
+    name = "table5_trailer_sim_vs_1mm_sim"
+    df = _whole(_table(tables, name), name, CHANNELS).set_index("channel")
+    v, col = _levels(df, name, "road_")[-1]
+    values = df[col].astype(float)
+    return float(values.max()), f"at {v:g} mm, at or over 10: {_failing(values, 10.0)}"
 
 
-def _falls_with_displacement(df):
-    cols = sorted((c for c in df.columns if c.startswith("disp") and c.endswith("_estimation_pct")),
-                  key=lambda c: float(c[4:].split("_")[0]))
-    if not cols:
-        raise _Missing("no estimation columns")
-    if len(cols) < 2:
-        raise _Missing("fewer than two displacements")
-    means = [float(df[c].mean()) for c in cols]
-    return means, [c[4:].split("_")[0] for c in cols]
-
-
-def estimate_error_falls_with_displacement(tables):
-    parts, ok = [], True
-    for name, surface in (("table6_concrete_displacement", "concrete"), ("table8_paving_displacement", "paving")):
-        means, ds = _falls_with_displacement(_table(tables, name))
-        ok &= bool(np.all(np.diff(means) < 0))
-        parts.append(f"{surface} {' / '.join(f'{m:.3g}' for m in means)} % at {' / '.join(ds)} mm")
-    return ("falls" if ok else "does not fall"), "; ".join(parts) + " (means over the speeds)", ok
-
-
-def _sampling(tables, name, limit_mm):
+def _displacement_means(tables, name):
     df = _table(tables, name)
-    cols = sorted(_columns(df, "res_"), key=lambda c: float(c.split("_")[1].removesuffix("mm")))
-    means = {float(c.split("_")[1].removesuffix("mm")): float(df[c].mean()) for c in cols}
-    under = [r for r, m in means.items() if m < 10.0]
-    at = next((m for r, m in means.items() if math.isclose(r, limit_mm, rel_tol=1e-6)), None)
-    if at is None:
-        raise _Missing(f"no {limit_mm:g} mm scan")
-    coarsest = max(under) if under else None
-    detail = (f"mean error {at:.3g} % at {limit_mm:g} mm; coarsest scan under 10 %: "
-              f"{'none' if coarsest is None else f'{coarsest:g} mm'}")
-    return at, detail, bool(at < 10.0)
+    levels = _levels(df, name, "disp", at_least=2)
+    return [(d, float(pd.to_numeric(df[c], errors="coerce").mean())) for d, c in levels]
+
+
+def _falls(tables, name):
+    means = _displacement_means(tables, name)
+    ok = bool(np.all(np.diff([m for _, m in means]) < 0))
+    return (("falls" if ok else "does not fall"),
+            f"{' / '.join(f'{m:.3g}' for _, m in means)} % at {' / '.join(f'{d:g}' for d, _ in means)} mm "
+            "(means over the speeds)", ok)
+
+
+def concrete_error_falls_with_displacement(tables):
+    return _falls(tables, "table6_concrete_displacement")
+
+
+def paving_error_falls_with_displacement(tables):
+    return _falls(tables, "table8_paving_displacement")
+
+
+def friction_speed_effect(tables):
+    parts, worst = [], 0.0
+    for name in ("table6_concrete_displacement", "table8_paving_displacement"):
+        try:
+            df = _table(tables, name)
+        except _Missing:
+            continue
+        for d, c in _levels(df, name, "disp"):
+            values = pd.to_numeric(df[c], errors="coerce")
+            change = float(values.max() - values.min())
+            worst = max(worst, change)
+            parts.append(f"{name.split('_')[1]} {d:g} mm {change:.3g}")
+    if not parts:
+        raise _Missing("no friction tables")
+    return worst, "range of the estimation error over the speeds, points: " + ", ".join(parts)
+
+
+def concrete_estimate_vs_experiment(tables):
+    name = "table6_concrete_displacement"
+    df = _table(tables, name)
+    d, col = _levels(df, name, "disp")[-1]
+    exp = f"disp{col[4:].split('_')[0]}_experimental_pct"
+    _require(df, name, [exp])
+    gap = (pd.to_numeric(df[col], errors="coerce") - pd.to_numeric(df[exp], errors="coerce")).abs()
+    return float(gap.mean()), f"mean |estimation - experimental| at {d:g} mm over the speeds (max {gap.max():.3g})"
+
+
+def _limit(tables, name, limit_mm):
+    """The scan step before the largest rise of the mean error over the speeds (the thesis's limits read so
+    on its own tables), with the literal reading (mean error at the limit) in the detail."""
+    df = _table(tables, name)
+    levels = _levels(df, name, "res_", at_least=3)
+    means = [(r, float(pd.to_numeric(df[c], errors="coerce").mean())) for r, c in levels]
+    steps = np.diff([m for _, m in means])
+    k = int(np.argmax(steps))
+    before = means[k][0] if steps[k] > 0 else None
+    at = next((m for r, m in means if math.isclose(r, limit_mm, rel_tol=1e-6)), float("nan"))
+    detail = (f"mean error {' / '.join(f'{m:.3g}' for _, m in means)} % at "
+              f"{' / '.join(f'{r:g}' for r, _ in means)} mm; largest rise "
+              + ("none (the error never rises)" if before is None else f"after {before:g} mm ({steps[k]:+.3g})")
+              + f"; at {limit_mm:g} mm {at:.3g} % (under 10: {'yes' if at < 10 else 'no'})")
+    value = "no rise" if before is None else f"{before:g} mm"
+    return value, detail, before is not None and math.isclose(before, limit_mm, rel_tol=1e-6)
 
 
 def concrete_sampling(tables):
-    return _sampling(tables, "table7_concrete_resolution", 0.216)
+    return _limit(tables, "table7_concrete_resolution", 0.216)
 
 
 def paving_sampling(tables):
-    return _sampling(tables, "table9_paving_resolution", 0.144)
+    return _limit(tables, "table9_paving_resolution", 0.144)
 
 
 def concrete_estimate_error(tables):
-    df = _table(tables, "table6_concrete_displacement")
-    col = max((c for c in df.columns if c.startswith("disp") and c.endswith("_estimation_pct")),
-              key=lambda c: float(c[4:].split("_")[0]), default=None)
-    if col is None:
-        raise _Missing("no estimation columns")
-    return float(df[col].mean()), f"{col} mean over the speeds"
+    name = "table6_concrete_displacement"
+    df = _table(tables, name)
+    d, col = _levels(df, name, "disp")[-1]
+    return float(pd.to_numeric(df[col], errors="coerce").mean()), f"{col} mean over the speeds ({d:g} mm)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,9 +287,10 @@ class Claim:
     """One conclusion of the thesis and how it is read on the tables.
 
     ``metric(tables)`` returns ``(value, detail)`` and the claim holds when
-    ``holds(value)``, or ``(value, detail, holds)`` for claims that are no
-    single threshold. ``reason`` is this study's explanation when ours does
-    not hold (with the docs section that measures it).
+    ``value < threshold``, or ``(value, detail, holds)`` for claims that are
+    no single threshold. ``reason`` is this study's explanation when ours
+    does not hold: the cause and the docs section that measures it (the
+    numbers are in ``detail``, computed from the tables).
     """
 
     id: str
@@ -212,7 +303,7 @@ class Claim:
     threshold: float | None = None
 
     def evaluate(self, tables) -> tuple:
-        """``(value, detail, holds)``; value None with the reason when the tables are missing."""
+        """``(value, detail, holds)``; value None with the reason when the study is too small for it."""
         try:
             out = self.metric(tables)
         except _Missing as err:
@@ -225,66 +316,87 @@ class Claim:
         return value, detail, holds
 
 
+_VEHICLE_FORM = ("Eq. 22 keeps the mean, so near-zero-mean channels (the quarter car's Fy from the setts' lateral "
+                 "slopes under the element footprint, My from rolling resistance) score their shape, and Fz, which "
+                 "carries the static load, scores small (docs/vehicle.md, 'What differs, and why')")
+_FRICTION_REF = ("the friction tables' references and estimator are the thesis's (Table 6 against mu = 1; the "
+                 "Klueppel estimate with the configured rubber) while the virtual bench's friction is hysteresis "
+                 "only, and the rubber from the 5-70 rad/s loop is the stage's largest uncertainty "
+                 "(docs/friction.md, 'What this shows')")
+
 CLAIMS = (
     Claim("qc_speed", "Speed has little to no effect: the quarter car's tyre forces on the 15 mm road against "
-          "the 1 mm road change by under 5 % with speed", "sec. 4.1, 2.3; abstract",
-          "largest change of Fx, Fy, Fz's Eq. 22 error (15 vs 1 mm) across the speeds, points", "< 5",
-          speed_change_of_force_errors,
-          "Fx changes most: at walking pace the brush tyre's longitudinal force is small and its shape over the "
-          "setts changes with the contact's slip; Fy, Fz change by a few points (docs/vehicle.md, speed study)",
-          threshold=5.0),
+          "the 1 mm road change by under 5 % with speed, below the speed where it becomes unstable",
+          "sec. 4.1, 2.3; abstract", "largest change of Fx, Fy, Fz's Eq. 22 error (15 vs 1 mm) across the speeds up "
+          "to 40 km/h, points", "< 5", speed_change_of_force_errors,
+          "the channels listed change with speed by more; what drives each is not measured separately "
+          "(docs/vehicle.md, speed study row)", threshold=5.0),
     Claim("tyre_resolution", "Halving or doubling the tyre resolution changes the forces by under 5 % (Table 2: "
           "at most 4 %)", "sec. 4.1; Table 2", "largest Eq. 22 error of Fx, Fy, Fz against the standard tyre, %",
           "< 5", tyre_resolution_force_errors,
-          "our Fy comes only from the setts' lateral slopes under the element footprint, whose width is the strip "
-          "pitch (20 / 10 / 5 mm): the tyre resolution changes the averaging of a near-zero-mean signal, which "
-          "Eq. 22 scores high (docs/vehicle.md)", threshold=5.0),
-    Claim("fz_growth", "The quarter car's normal force error grows most with the road step: 5 % at 5 mm to 22 % at "
-          "15 mm, the largest of the forces", "sec. 4.1; Table 3", "Fz's Eq. 22 error at 5 and 15 mm against "
-          "1 mm; grows and is the largest force error", "5 -> 22, largest", fz_growth,
-          "Eq. 22 keeps the mean, and Fz carries the 3.6 kN static load in its denominator: our Fz fluctuation "
-          "changes by tens of newtons and scores about 1 %; the thesis's 22 % would need fluctuations as large "
-          "as the static load (docs/vehicle.md, 'What differs')"),
+          "our tyre's footprint width is the strip pitch, so the resolution changes what the element averages; "
+          + _VEHICLE_FORM, threshold=5.0),
+    Claim("fz_growth", "The quarter car's normal force error grows most with the road step, significantly: 5 % at "
+          "5 mm to 22 % at 15 mm", "sec. 4.1; Table 3", "Fz's Eq. 22 error from the finest to the coarsest road "
+          "against 1 mm; grows, has the largest rise of the forces (within 0.5 points) and reaches 10 %",
+          "5 -> 22, largest rise", fz_growth, _VEHICLE_FORM),
     Claim("qc_10mm", "A 10 mm road keeps the quarter car's errors under 10 %", "sec. 4.1, 4.3; abstract",
           "largest Eq. 22 error of any channel on the 10 mm road against 1 mm, %", "< 10", qc_errors_at_10mm,
-          "our Fy and My have near-zero means (the car has no lateral freedom; My is rolling resistance and the "
-          "brush's moment), so Eq. 22 measures their shape, not their size (docs/vehicle.md)", threshold=10.0),
+          _VEHICLE_FORM, threshold=10.0),
     Claim("trailer_resolution", "The trailer against the measurement changes by under about 2-5 % with the road "
           "resolution", "sec. 4.1; abstract; Table 4", "largest change of a channel's Eq. 22 error over the road "
           "resolutions, points", "< 5 (2 in Table 4)", trailer_change_with_resolution,
-          "Fx, Fz, Mx, Mz change by under 2 points; Fy at 15 mm and My (a near-zero channel) change more "
-          "(docs/vehicle.md, Table 4)", threshold=5.0),
+          "the channels listed change more; near-zero-mean channels score their shape (docs/vehicle.md, Table 4)",
+          threshold=5.0),
+    Claim("trailer_1mm_5mm", "The 1 mm and 5 mm roads give the trailer the same results against the measurement, "
+          "but for Mz (1 %)", "sec. 4.1; Table 4", "largest |5 mm - 1 mm| of the Eq. 22 errors but Mz, points",
+          "0 (Mz 1)", trailer_1mm_equals_5mm,
+          "see the channels in the detail: near-zero-mean channels score their shape (docs/vehicle.md)"),
     Claim("trailer_vs_1mm", "Against the 1 mm simulation the trailer's errors stay under 10 % (Table 5: Mz 12 %)",
           "abstract; sec. 4.1; Table 5", "largest Eq. 22 error of any channel at the coarsest road, %", "< 10",
-          trailer_vs_1mm,
-          "My, rolling resistance about zero, scores its shape; Fy grows at 15 mm where the setts' lateral slopes "
-          "are averaged away (docs/vehicle.md)", threshold=10.0),
-    Claim("friction_displacement", "The friction estimate's error falls as the vertical displacement grows, on "
-          "both surfaces", "sec. 4.2; Tables 6, 8", "mean estimation error over the speeds per displacement",
-          "falls", estimate_error_falls_with_displacement,
-          "our Klueppel estimate falls with displacement (the pressure rises faster than the GW penetration) while "
-          "Table 6's reference is mu = 1 and the bench is hysteresis only (0.22-0.27), so the 2 mm error is low by "
-          "accident; on the paving the joint's spike dominates (docs/friction.md)"),
-    Claim("concrete_sampling", "The flat block must be sampled at 0.216 mm or finer for estimation errors under "
-          "10 %", "abstract; sec. 4.2, 4.3; Table 7", "mean estimation error at 0.216 mm over the speeds, %",
-          "< 10 at 0.216 mm", concrete_sampling,
-          "against Table 7's mu = 1 our estimate scores 30-41 % already at 0.120 mm (the bench has no adhesion); "
-          "the error does grow with the step, the thesis's direction (docs/friction.md)"),
-    Claim("paving_sampling", "The paving must be sampled at 0.144 mm or finer for estimation errors under 10 %",
-          "abstract; sec. 4.2, 4.3; Table 9", "mean estimation error at 0.144 mm over the speeds, %",
-          "< 10 at 0.144 mm", paving_sampling,
-          "the Klueppel integral takes the sett edges' slopes at full weight over the joint (the thesis's tread "
-          "modelled as uniformly deflected): the spike dominates and falls with the step (docs/friction.md)"),
+          trailer_vs_1mm, _VEHICLE_FORM, threshold=10.0),
+    Claim("concrete_displacement", "On the flat concrete the friction estimate's error falls as the vertical "
+          "displacement grows", "sec. 4.2; Table 6", "mean estimation error over the speeds per displacement",
+          "falls", concrete_error_falls_with_displacement,
+          "our estimate falls with displacement (the pressure rises faster than the GW penetration), and against "
+          "Table 6's mu = 1 its error is not monotone; " + _FRICTION_REF),
+    Claim("paving_displacement", "On the paving the friction estimate's error falls as the vertical displacement "
+          "grows", "sec. 4.2; Table 8", "mean estimation error over the speeds per displacement", "falls",
+          paving_error_falls_with_displacement,
+          "the paving estimate is dominated by the joint's spike (the sett edges' slopes at full weight: the "
+          "thesis's tread modelled as uniformly deflected; docs/friction.md)"),
+    Claim("friction_speed", "The friction results do not depend on the speed", "sec. 4.2, 4.3; Tables 6, 8",
+          "largest range of an estimation error column over the speeds, points", "little (< 5)",
+          friction_speed_effect,
+          "our estimate carries the rubber's speed dependence through the master curve and the flash "
+          "temperature; " + _FRICTION_REF, threshold=5.0),
+    Claim("concrete_vs_experiment", "On the flat concrete the estimate agrees with the experiment within about "
+          "2 %", "sec. 4.2; Table 6", "mean |estimation - experimental| error at the largest displacement, points",
+          "about 2 (< 5)", concrete_estimate_vs_experiment, _FRICTION_REF, threshold=5.0),
     Claim("concrete_estimate", "On the flat concrete the estimate is within about 6 % (3 mm)", "sec. 4.2; abstract; "
           "Table 6", "mean estimation error at the largest displacement over the speeds, %", "about 6 (< 10)",
-          concrete_estimate_error,
-          "the thesis's Klueppel estimate with one Zener per speed overestimates the bench by about 3 at 3 mm; the "
-          "rubber from the 5-70 rad/s loop is the stage's largest uncertainty (docs/friction.md)", threshold=10.0),
+          concrete_estimate_error, _FRICTION_REF, threshold=10.0),
+    Claim("concrete_sampling", "The flat block must be sampled at 0.216 mm or finer (coarser scans raise the "
+          "estimation error)", "abstract; sec. 4.2, 4.3; Table 7", "the scan step before the largest rise of the "
+          "mean error over the speeds (the thesis's limit, read so on its Table 7)", "0.216 mm", concrete_sampling,
+          "our error rises at every step from the finest scan on: coarser scans lose slope power of the texture "
+          "and the estimate falls away from Table 7's mu = 1 (docs/friction.md, 'Resolution')"),
+    Claim("paving_sampling", "The paving must be sampled at 0.144 mm or finer (coarser scans raise the estimation "
+          "error)", "abstract; sec. 4.2, 4.3; Table 9", "the scan step before the largest rise of the mean error "
+          "over the speeds (the thesis's limit, read so on its Table 9)", "0.144 mm", paving_sampling,
+          "the joint's spike shrinks with the scan step, so our paving error falls: our resolution study measures "
+          "the joint, not the texture (docs/friction.md, 'Resolution')"),
 )
 
 
 def read_thesis_tables(directory: str | Path) -> tuple[dict[str, pd.DataFrame] | None, str]:
-    """The thesis's Tables 2-9 (CSV) by our tables' names, or None and why (the folder is not there)."""
+    """The thesis's Tables 2-9 (CSV) by our tables' names, or None and why (the folder is not there).
+
+    Raises
+    ------
+    ValueError
+        Naming the file: a table that cannot be read as CSV.
+    """
     d = Path(directory)
     if not d.is_dir():
         return None, f"thesis tables not found at {d}"
@@ -292,8 +404,17 @@ def read_thesis_tables(directory: str | Path) -> tuple[dict[str, pd.DataFrame] |
     for name, file in THESIS_FILES.items():
         path = d / file
         if path.is_file():
-            out[name] = pd.read_csv(path)
+            try:
+                out[name] = pd.read_csv(path)
+            except (ValueError, pd.errors.ParserError) as err:
+                raise ValueError(f"{path}: not a readable CSV table ({err})") from err
     return out, f"read {len(out)} of {len(THESIS_FILES)} thesis tables from {d}"
+
+
+def thesis_files(directory: str | Path) -> list[str]:
+    """The thesis's table files present in ``directory`` (the scorecard rule's optional inputs)."""
+    d = Path(directory)
+    return [str(d / f) for f in THESIS_FILES.values() if (d / f).is_file()]
 
 
 def _text(value) -> str:
@@ -317,8 +438,8 @@ def scorecard(ours: Mapping[str, pd.DataFrame], thesis: Mapping[str, pd.DataFram
         value, detail, holds = c.evaluate(ours)
         t_value, t_detail, t_holds = c.evaluate(thesis) if thesis is not None else (None, "", None)
         thesis_text = "" if thesis is None else (
-            f"{_text(t_value)} ({t_detail})" + ("" if t_holds is None or t_holds else "; the thesis's own table "
-                                                "does not satisfy its statement"))
+            f"{_text(t_value)} ({t_detail})".strip() + ("" if t_holds is None or t_holds else
+                                                         "; the thesis's own table does not satisfy its statement"))
         rows.append({"claim": c.id, "statement": c.statement, "source": c.source, "metric": c.metric_text,
                      "thesis_stated": c.thesis_stated, "thesis_tables": thesis_text, "ours": _text(value),
                      "agree": holds, "detail": detail, "reason": c.reason if holds is False else ""})

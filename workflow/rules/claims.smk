@@ -1,5 +1,10 @@
 # The claims scorecard (roadtex/tables/claims.py): the thesis's quantitative conclusions
 # against this study's Tables 2-9, from whichever stages the config runs.
+from roadtex.tables.claims import thesis_files
+
+THESIS_TABLES_DIR = os.path.join(
+    workflow.basedir, config["claims"]["thesis_tables_dir"]
+)
 
 
 def claims_tables():
@@ -8,13 +13,15 @@ def claims_tables():
 
 rule claims_scorecard:
     input:
-        claims_tables(),
+        ours=claims_tables(),
+        # The thesis's tables where they are (a change re-runs the scorecard; none: its column stays empty).
+        thesis=thesis_files(THESIS_TABLES_DIR),
     output:
         csv="results/tables/claims.csv",
         md="results/tables/claims.md",
     log:
         "results/logs/claims_scorecard.log",
     params:
-        thesis_dir=os.path.join(workflow.basedir, config["claims"]["thesis_tables_dir"]),
+        thesis_dir=THESIS_TABLES_DIR,
     script:
         "../../scripts/claims_scorecard.py"
