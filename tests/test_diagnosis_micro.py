@@ -24,7 +24,7 @@ CFG = {"training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decade
                     "max_mu": 2.0},
        "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
        "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
-                           "pressure_step_decades": 0.1}}
+                           "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5}}
 MODEL = {"estimator": "klueppel", "rubber_model": "prony", "tg_C": -40.0, "reference_temperature_C": 20.0}
 DELTAS = np.arange(-12, 13) * 0.25
 SPEEDS = (1.0, 2.0, 4.0, 6.0, 9.0, 12.0)
@@ -50,8 +50,9 @@ def _records(deficit_K=0.0, seed=0):
     return out
 
 
-def _contact_records(seed=0, exponent=-0.15):
-    """The records at 1, 2 and 3 mm with a pressure table (mu ~ sigma0^exponent) and a crowned face."""
+def _contact_records(seed=0, exponent=-0.15, loads_edge_drop_m=0.0):
+    """The records at 1, 2 and 3 mm with a pressure table (mu ~ sigma0^exponent), a crowned face and the
+    loads of a block tilted by ``loads_edge_drop_m`` (Winkler: k int_0^d A(s) ds, k = 1e6 N/m^3 per m^2)."""
     from roadtex.diagnosis.micro_records import pressure_nodes
     from roadtex.friction.tilted_face import TiltedFace
 
@@ -64,8 +65,9 @@ def _contact_records(seed=0, exponent=-0.15):
             continue
         for d in (1.0, 2.0, 3.0):  # each surface's runs at 1, 2 and 3 mm
             pressure = micro.ShiftTable(nodes, np.repeat(10.0 ** (exponent * nodes)[:, None], r.x_m.size, axis=1))
+            load = 1e6 * face.load_integral(d * 1e-3, loads_edge_drop_m)
             out.append(micro.MicroRecord(r.surface, d, r.speed_m_min, r.x_m, r.measured, r.table,
-                                         r.T_estimate_C, r.T_before_C, r.T_after_C, None, pressure, face))
+                                         r.T_estimate_C, r.T_before_C, r.T_after_C, None, pressure, face, load))
     return out
 
 
@@ -93,7 +95,7 @@ def test_null_claims_nothing():
 
 
 def test_a_tilted_block_is_found_with_its_edge_drop():
-    report, _ = _diagnose(_measured(_contact_records(), {"edge_drop_m": 3.5e-3}))
+    report, _ = _diagnose(_measured(_contact_records(loads_edge_drop_m=3.5e-3), {"edge_drop_m": 3.5e-3}))
     first = report["accepted"][0]
     assert first["name"] == "partial_contact"
     assert first["params"]["edge_drop_mm"] == pytest.approx(3.5, rel=0.25)
@@ -117,6 +119,15 @@ def test_a_tilt_raises_the_pressure_and_the_temperature_by_the_lost_contact_shar
     hot = {**micro.BASE_STATE, "master_shift_decades": float(
         micro._shifts(case, state)[0][0] - micro._shifts(case, micro.BASE_STATE)[0][0])}
     np.testing.assert_allclose(micro.predict(case, state), micro.predict(case, hot) * ratio ** -0.15, rtol=2e-3)
+
+
+def test_a_displacement_trend_the_loads_do_not_show_is_not_called_a_tilt():
+    # The residual looks like a tilt, but the loads follow the aligned face: the estimate's own trend.
+    report, _ = _diagnose(_measured(_contact_records(loads_edge_drop_m=0.0), {"edge_drop_m": 3.5e-3}))
+    assert "partial_contact" not in [v["name"] for v in report["accepted"]]
+    verdict = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
+    assert verdict["params"]["edge_drop_mm"] == pytest.approx(3.5, rel=0.25)
+    assert "measured loads allow" in verdict["reason"]
 
 
 def test_an_aligned_block_claims_no_partial_contact():

@@ -198,6 +198,9 @@ class MicroRecord:
         partial-contact candidate's inputs. None: not evaluated.
     face : TiltedFace or None
         The block face's contact law from the imprints.
+    load_N : float or None
+        The run's mean normal force in steady sliding (the estimate's
+        conditions): the loads at several displacements bound the tilt.
     """
 
     surface: str
@@ -212,6 +215,7 @@ class MicroRecord:
     fine: ShiftTable | None = None
     pressure: ShiftTable | None = None
     face: TiltedFace | None = None
+    load_N: float | None = None
 
     @property
     def case_id(self) -> str:
@@ -625,7 +629,7 @@ class PartialContact(_MicroCandidate):
     name = "partial_contact"
     signature = "residual shrinking with the displacement, following the tilted face's lost contact share"
 
-    def __init__(self, edge_drop_range_mm=(0.0, 5.0), step_mm=0.25):
+    def __init__(self, edge_drop_range_mm=(0.0, 5.0), step_mm=0.25, load_factor=1.5, load_slack_mm=0.5):
         lo, hi = (float(v) for v in edge_drop_range_mm)
         if not 0 <= lo < hi:
             raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must be two increasing lengths >= 0")
@@ -634,6 +638,33 @@ class PartialContact(_MicroCandidate):
         self.grid = np.arange(lo, hi + 1e-9, float(step_mm))
         if self.grid.size < 3:
             raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must span at least two steps")
+        if not (float(load_factor) >= 1 and float(load_slack_mm) >= 0):
+            raise ValueError("diagnosis.micro.partial_contact.load_check_factor must be >= 1 and "
+                             "load_check_slack_mm >= 0")
+        self.load_factor, self.load_slack_mm = float(load_factor), float(load_slack_mm)
+
+    def load_bound_mm(self, cases) -> tuple[float | None, str]:
+        """The edge drop the measured loads imply (least squares of the log load ratios between a surface's
+        displacements against the face's law), the smallest over the surfaces (a rough surface's own form
+        takes contact like a tilt, never gives it back), and what it was read from."""
+        best, parts = None, []
+        for surface in sorted({c.meta["surface"] for c in cases}):
+            rows = [c for c in cases if c.meta["surface"] == surface and c.meta["record"].load_N is not None]
+            loads: dict = {}
+            for c in rows:
+                loads.setdefault(c.meta["displacement_mm"], []).append(float(c.meta["record"].load_N))
+            d = sorted(k for k, v in loads.items() if np.all(np.isfinite(v)) and np.mean(v) > 0)
+            if len(d) < 2:
+                continue
+            measured = np.log([np.mean(loads[k]) for k in d])
+            measured -= measured[0]
+            face = rows[0].meta["record"].face
+            sse = [float(np.sum((np.log(face.load_ratio(np.array(d) * 1e-3, e * 1e-3)) - measured) ** 2))
+                   for e in self.grid]
+            e_load = float(self.grid[int(np.argmin(sse))])
+            parts.append(f"{surface} {e_load:.3g} mm from {len(d)} displacements")
+            best = e_load if best is None else min(best, e_load)
+        return best, "; ".join(parts)
 
     def state_change(self, case, params):
         return {"edge_drop_m": params["edge_drop_mm"] * 1e-3}
@@ -652,6 +683,14 @@ class PartialContact(_MicroCandidate):
             if params["edge_drop_mm"] <= self.grid[0] and self.grid[0] == 0:
                 return "no tilt: the best edge drop is 0 (the aligned block)"
             return f"edge drop {params['edge_drop_mm']:.3g} mm at the edge of the searched range: not identified"
+        bound, source = self.load_bound_mm(cases)
+        if bound is None:
+            return ("no surface has loads at two displacements: a tilt cannot be told from the estimate's own "
+                    "trend with the displacement")
+        allowed = self.load_factor * bound + self.load_slack_mm
+        if params["edge_drop_mm"] > allowed:
+            return (f"the measured loads allow an edge drop of {bound:.3g} mm ({source}; up to {allowed:.3g} mm), "
+                    f"not {params['edge_drop_mm']:.3g} mm: the residual's trend with the displacement is not a tilt")
         for c in cases:
             p = math.log10(_contact_ratio(c, self.state_change(c, params)))
             table = c.meta["record"].pressure
@@ -683,7 +722,8 @@ def micro_candidates(cfg: Mapping, fine: bool = True, contact: bool = True) -> t
         named.append(FineTexture())
     if contact:
         pc = cfg["partial_contact"]
-        named.append(PartialContact(pc["edge_drop_range_mm"], pc["edge_drop_step_mm"]))
+        named.append(PartialContact(pc["edge_drop_range_mm"], pc["edge_drop_step_mm"], pc["load_check_factor"],
+                                    pc["load_check_slack_mm"]))
     return named, LossScale(cfg["loss_scale_range"], cfg["master_shift_range_decades"], cfg["shift_step_decades"],
                             cfg["loss_slope_range"], cfg["loss_slope_step"])
 

@@ -186,7 +186,7 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
                 rows.append(np.where(np.isfinite(zero_safe), mu_p / zero_safe, 1.0))
             pressure = ShiftTable(pressure_nodes(fine_cfg), np.vstack(rows))
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
-                                   T_before, T_after, fine, pressure, face))
+                                   T_before, T_after, fine, pressure, face, float(cond["fz_N"])))
         if progress:
             progress(f"{records[-1].case_id}: table of {len(nodes)} shifts")
     return records

@@ -31,6 +31,11 @@ length and width drop out: the aspect enters only through the rectangles,
 which the ranks already carry. The fraction depends on ``|e|`` only (the
 face is symmetric).
 
+The load follows from the same law: with the face's columns pressed in
+proportion to their interference (Winkler), ``F_N(d) = k int_0^d A(s) ds``,
+so the measured loads at several displacements tell the tilt on their own
+(:meth:`TiltedFace.load_ratio`): the stiffness ``k`` drops out of their ratios.
+
 What this leaves out: the surface's own form under the block (the prints
 are on paper; the estimate's pressure makes the same assumption) and the
 shape of the real crown beyond "rectangles growing from the centre".
@@ -133,6 +138,17 @@ class TiltedFace:
             inside = self._s ** 2 < F
             self._cache[key] = float(np.mean(np.where(inside, np.sqrt(F), 0.0)))
         return self._cache[key]
+
+    def load_integral(self, displacement_m: float, edge_drop_m: float, n: int = 64) -> float:
+        """``int_0^d fraction(s, e) ds`` (m): the load over the face's stiffness per unit area."""
+        d = float(displacement_m)
+        s = (np.arange(n) + 0.5) / n * d
+        return float(np.mean([self.fraction(v, edge_drop_m) for v in s]) * d)
+
+    def load_ratio(self, displacements_m, edge_drop_m: float) -> np.ndarray:
+        """The loads at ``displacements_m`` over the load at the first of them, for the edge drop ``e``."""
+        loads = np.array([self.load_integral(d, edge_drop_m) for d in displacements_m])
+        return loads / loads[0]
 
     def pressure_ratio(self, displacement_m: float, edge_drop_m: float) -> float:
         """How much smaller the tilted contact is than the aligned one: the factor on a pressure

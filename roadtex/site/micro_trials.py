@@ -52,7 +52,7 @@ TRIAL_DIAGNOSIS = {
                  "max_mu": 2.0},
     "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
     "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
-                        "pressure_step_decades": 0.1},
+                        "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5},
 }
 
 
@@ -164,9 +164,10 @@ class MicroTrial:
                 truth_adhesion[(d, v)] = float(np.mean(world.adhesion(math.log10(v / 60.0)
                                                                           + world.log10_aT(T))))
             positions, _ = surface_experiment(logs, grid)
+            summary = run_summary(logs)
             pressure_loads, fine_base = None, model_load  # the sub-resolution ratios are the aligned model's
             if contact_cfg is not None:
-                load = float(run_summary(logs)["fz_mean_N"].mean()) / float(model_load.fz_N.mean())
+                load = float(summary["fz_mean_N"].mean()) / float(model_load.fz_N.mean())
                 model_load = model_load.at_pressure(load)
                 nodes = pressure_nodes(contact_cfg)
                 pressure_loads = [model_load.at_pressure(10.0 ** p) if p != 0 else model_load for p in nodes]
@@ -186,8 +187,9 @@ class MicroTrial:
                     base = model_load.mu(x, lv)
                     pressure = ShiftTable(pressure_nodes(contact_cfg),
                                           np.vstack([pl.mu(x, lv) / base for pl in pressure_loads]))
+                fz = float(summary.loc[np.isclose(summary["speed_m_min"], v), "fz_mean_N"].mean())
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
-                                           T_before, T_after, fine, pressure, None if pressure is None else face))
+                                           T_before, T_after, fine, pressure, None if pressure is None else face, fz))
         return records, {"adhesion": truth_adhesion}
 
     @property

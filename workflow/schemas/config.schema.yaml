@@ -814,6 +814,8 @@ properties:
               edge_drop_step_mm: {type: number, exclusiveMinimum: 0, default: 0.25, description: Grid step of the edge drop.}
               max_pressure_factor: {type: number, exclusiveMinimum: 1, default: 3.0, description: "Factor on the estimate's pressure (the aligned over the tilted contact) the table reaches at least (its last step may pass it); a fit needing more than the table holds is rejected."}
               pressure_step_decades: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Step of the pressure table in decades (log-linear between steps; each one estimate per run). The table starts one step below 1."}
+              load_check_factor: {type: number, minimum: 1, default: 1.5, description: "A fitted edge drop is refused when it exceeds this factor times (plus load_check_slack_mm) the edge drop the measured loads imply: the load over the displacements follows the face's contact law (Winkler), and a tilt takes load at small displacements (the smallest over the surfaces with loads at two displacements or more; a rough surface's form takes contact like a tilt). The friction fits run 8-25 % high on the bench trials."}
+              load_check_slack_mm: {type: number, minimum: 0, default: 0.5, description: "Slack of the load check, mm (the loads' own scatter and a flat block's slope)."}
 
 $defs:
   trailer:
