@@ -104,6 +104,21 @@ def test_the_thesis_s_own_tables_read_by_the_same_metrics():
 
 def test_every_claim_names_its_source_and_metric():
     ids = [c.id for c in CLAIMS]
-    assert len(ids) == len(set(ids)) >= 14
+    assert len(ids) == len(set(ids)) >= 17
     for c in CLAIMS:
         assert c.source and c.metric_text and c.thesis_stated and "docs/" in c.reason
+
+
+def test_the_claims_on_runs_temperatures_and_conditions():
+    runs = pd.DataFrame({"vehicle": ["quarter_car"] * 3 + ["trailer"], "speed_kmh": [5, 15, 60, 5],
+                         "stable": [True, True, True, True], "no_contact_fraction": [0.0, 0.0, 0.015, 0.2]})
+    temps = pd.DataFrame({"surface": ["concrete", "concrete", "paving"], "rise_K": [18.0, 22.0, 5.0]})
+    cond = pd.DataFrame({"surface": ["concrete"] * 4, "displacement_mm": [1, 2, 1, 2], "resolution_mm": [0.12] * 2 + [0.24] * 2,
+                         "mu_klueppel_zener_mean": [0.5, 0.4, 9.0, 9.5]})
+    card = scorecard({"vehicle_runs": runs, "temperatures": temps, "friction_conditions": cond}, None).set_index("claim")
+    assert card.loc["qc_unstable", "agree"] is True  # contact lost at 60 km/h only (the trailer does not count)
+    assert card.loc["flash_rise", "agree"] is True and card.loc["flash_rise", "ours"] == "20 vs 5 K"
+    # At the finest scan the estimate falls with the displacement (the coarse scan's rise does not count).
+    assert card.loc["estimate_displacement", "agree"] is False and "0.5 / 0.4" in card.loc["estimate_displacement", "detail"]
+    runs.loc[0, "no_contact_fraction"] = 0.01
+    assert scorecard({"vehicle_runs": runs}, None).set_index("claim").loc["qc_unstable", "agree"] is False

@@ -282,6 +282,61 @@ def concrete_estimate_error(tables):
     return float(pd.to_numeric(df[col], errors="coerce").mean()), f"{col} mean over the speeds ({d:g} mm)"
 
 
+def flash_rise_by_surface(tables):
+    name = "temperatures"
+    df = _table(tables, name)
+    _require(df, name, ["surface", "rise_K"])
+    means = df.groupby("surface")["rise_K"].mean()
+    if not {"concrete", "paving"} <= set(means.index):
+        raise _Missing("no concrete and paving runs")
+    return (f"{means['concrete']:.3g} vs {means['paving']:.3g} K",
+            "mean rise over the runs (after minus before frame): " + ", ".join(
+                f"{k} {v:.3g} K (max {df[df['surface'] == k]['rise_K'].max():.3g})" for k, v in means.items()),
+            bool(means["concrete"] > means["paving"]))
+
+
+def quarter_car_stability(tables):
+    name = "vehicle_runs"
+    df = _table(tables, name)
+    _require(df, name, ["vehicle", "speed_kmh", "stable", "no_contact_fraction"])
+    qc = df[df["vehicle"] == "quarter_car"]
+    fast, slow = qc[qc["speed_kmh"] > STABLE_SPEED_KMH], qc[qc["speed_kmh"] <= STABLE_SPEED_KMH]
+    if fast.empty or slow.empty:
+        raise _Missing(f"no quarter-car runs on both sides of {STABLE_SPEED_KMH:g} km/h")
+
+    def lost(rows):
+        return (~rows["stable"].astype(bool)) | (rows["no_contact_fraction"].astype(float) > 0)
+
+    n_fast, n_slow = int(lost(fast).sum()), int(lost(slow).sum())
+    detail = (f"runs losing contact or unstable: {n_fast} of {len(fast)} above {STABLE_SPEED_KMH:g} km/h "
+              f"(largest contact loss {fast['no_contact_fraction'].max():.3g} of the steps), {n_slow} of {len(slow)} "
+              "at or below")
+    return f"{n_fast} / {n_slow}", detail, n_fast > 0 and n_slow == 0
+
+
+#: The thesis's own method, whose estimate its section 4.3 says rises with the displacement.
+THESIS_ESTIMATE = "mu_klueppel_zener_mean"
+
+
+def estimate_rises_with_displacement(tables):
+    name = "friction_conditions"
+    df = _table(tables, name)
+    _require(df, name, ["surface", "displacement_mm", "resolution_mm", THESIS_ESTIMATE])
+    native = df[df["resolution_mm"] == df.groupby("surface")["resolution_mm"].transform("min")]
+    parts, ok, n = [], True, 0
+    for surface, g in native.groupby("surface"):
+        means = g.groupby("displacement_mm")[THESIS_ESTIMATE].mean()
+        if len(means) < 2:
+            continue
+        n += 1
+        ok &= bool(np.all(np.diff(means.to_numpy()) > 0))
+        parts.append(f"{surface} " + " / ".join(f"{v:.3g}" for v in means) + " at "
+                     + " / ".join(f"{d:g}" for d in means.index) + " mm")
+    if n == 0:
+        raise _Missing("no surface with two displacements")
+    return ("rises" if ok else "does not rise"), "Klueppel-Zener estimate, mean over the speeds: " + "; ".join(parts), ok
+
+
 @dataclasses.dataclass(frozen=True)
 class Claim:
     """One conclusion of the thesis and how it is read on the tables.
@@ -376,6 +431,20 @@ CLAIMS = (
     Claim("concrete_estimate", "On the flat concrete the estimate is within about 6 % (3 mm)", "sec. 4.2; abstract; "
           "Table 6", "mean estimation error at the largest displacement over the speeds, %", "about 6 (< 10)",
           concrete_estimate_error, _FRICTION_REF, threshold=10.0),
+    Claim("qc_unstable", "The quarter car becomes unstable above 40 km/h (its 60 km/h results are unreliable), not "
+          "below", "sec. 2.1, 2.3, 4.3", "quarter-car runs losing contact or unstable above / at or below 40 km/h",
+          "unstable above 40 km/h", quarter_car_stability,
+          "see the detail: the runs' contact loss is in results/tables/vehicle_runs.csv (docs/vehicle.md)"),
+    Claim("flash_rise", "The flat concrete heats more than the paving (about 20 K against 5 K): the rough "
+          "paving's valleys let the tread cool", "sec. 4.2", "mean temperature rise of the tread per surface "
+          "(thermal frames after minus before)", "about 20 vs 5 K", flash_rise_by_surface,
+          "see the detail: the bench's flash heating follows the contact share and the pressure "
+          "(docs/friction.md)"),
+    Claim("estimate_displacement", "The friction estimate increases as the vertical displacement increases",
+          "sec. 4.3", "the thesis's Klueppel-Zener estimate at the finest scan, mean over the speeds per "
+          "displacement", "rises", estimate_rises_with_displacement,
+          "here the pressure rises faster with the displacement than the GW penetration, so mu ~ <z_p> / sigma0 "
+          "falls (docs/friction.md, 'The estimate falls with displacement')"),
     Claim("concrete_sampling", "The flat block must be sampled at 0.216 mm or finer (coarser scans raise the "
           "estimation error)", "abstract; sec. 4.2, 4.3; Table 7", "the scan step before the largest rise of the "
           "mean error over the speeds (the thesis's limit, read so on its Table 7)", "0.216 mm", concrete_sampling,

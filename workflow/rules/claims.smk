@@ -8,7 +8,15 @@ THESIS_TABLES_DIR = os.path.join(
 
 
 def claims_tables():
-    return [f"results/tables/{t}.csv" for t in VEHICLE_TABLES + FRICTION_TABLES]
+    out = [f"results/tables/{t}.csv" for t in VEHICLE_TABLES + FRICTION_TABLES]
+    if VEHICLE_TABLES:
+        out.append("results/tables/vehicle_runs.csv")
+    if FRICTION_TABLES:
+        out += [
+            "results/tables/friction_conditions.csv",
+            "results/friction/thermal/temperatures.csv",
+        ]
+    return out
 
 
 rule claims_scorecard:
