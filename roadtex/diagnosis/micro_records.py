@@ -88,6 +88,13 @@ def contact_face(areas: pd.DataFrame, block_length_m: float, block_width_m: floa
                          f"{block_width_m * 1e3:g} mm face: {err}") from err
 
 
+def _ratio_table(zero: np.ndarray, nodes: np.ndarray, estimate_at) -> ShiftTable:
+    """The estimate at each node over the study's estimate ``zero``; a flat window (no estimate) stays 1."""
+    zero_safe = np.where(zero > 0, zero, np.nan)
+    rows = [np.where(np.isfinite(zero_safe), estimate_at(float(lg)) / zero_safe, 1.0) for lg in nodes]
+    return ShiftTable(nodes, np.vstack(rows))
+
+
 def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temperatures: pd.DataFrame,
                   rubber_record: Mapping, friction_cfg: Mapping, model: Mapping, nodes, *, fine_cfg=None,
                   areas: pd.DataFrame | None = None, areas_path: str = "contact_area.csv",
@@ -158,14 +165,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         fine = None
         if fine_cfg is not None:
             f = fine_cfg["fine_texture"]
-            zero_safe = np.where(zero > 0, zero, np.nan)
-            rows = []
-            for lg in fine_nodes(fine_cfg):
-                ext = PsdExtension(10.0 ** lg, float(f["from_steps"]) * sp.dx_m, float(f["fit_decades"]))
-                mu_ext = estimate_function(sp, cond, params, rubber, extension=ext)(0.0)
-                # A flat window stays flat; elsewhere the continuation's ratio.
-                rows.append(np.where(np.isfinite(zero_safe), mu_ext / zero_safe, 1.0))
-            fine = ShiftTable(fine_nodes(fine_cfg), np.vstack(rows))
+            fine = _ratio_table(zero, fine_nodes(fine_cfg), lambda lg: estimate_function(
+                sp, cond, params, rubber,
+                extension=PsdExtension(10.0 ** lg, float(f["from_steps"]) * sp.dx_m, float(f["fit_decades"])))(0.0))
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:
@@ -178,13 +180,8 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
                     progress(f"partial-contact candidate left out: {err}")
         face = faces.get(surface)
         if face is not None:
-            zero_safe = np.where(zero > 0, zero, np.nan)
-            rows = []
-            for lg in pressure_nodes(fine_cfg):
-                mu_p = estimate_function(sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** lg}, params,
-                                         rubber)(0.0)
-                rows.append(np.where(np.isfinite(zero_safe), mu_p / zero_safe, 1.0))
-            pressure = ShiftTable(pressure_nodes(fine_cfg), np.vstack(rows))
+            pressure = _ratio_table(zero, pressure_nodes(fine_cfg), lambda lg: estimate_function(
+                sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** lg}, params, rubber)(0.0))
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
                                    T_before, T_after, fine, pressure, face, float(cond["fz_N"])))
         if progress:
