@@ -1,5 +1,6 @@
 # Two commands for a fresh machine with Python 3.11 (see README.md):
-#   make study   set up .venv from the pinned requirements and run the whole study (snakemake -j2)
+#   make study   set up .venv from the pinned requirements, run the whole study (snakemake -j2)
+#                and write its report, results/report.html
 #   make test    set up .venv and run the tests
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
@@ -22,6 +23,7 @@ $(STAMP): requirements.lock.txt pyproject.toml
 
 study: $(STAMP)
 	$(BIN)/snakemake -j$(JOBS)
+	$(BIN)/snakemake --report results/report.html
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -17,6 +17,9 @@ configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 validate(config, "workflow/schemas/config.schema.yaml")
 
 
+report: "workflow/report/workflow.rst"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/campaign.smk"
 include: "workflow/rules/stereo.smk"
@@ -25,6 +28,7 @@ include: "workflow/rules/vehicle.smk"
 include: "workflow/rules/friction.smk"
 include: "workflow/rules/diagnosis.smk"
 include: "workflow/rules/claims.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:
@@ -41,3 +45,4 @@ rule all:
         diagnosis_targets(),
         "results/tables/claims.csv",
         "results/tables/claims.md",
+        report_targets(),

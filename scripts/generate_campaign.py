@@ -10,5 +10,5 @@ with log_to(snakemake.log[0]) as log:
     out = Path(snakemake.params.out_dir)
     log.info("generating part %s of the virtual test site into %s (seed %s)", part, out,
              snakemake.params.campaign["seed"])
-    generate_part(snakemake.params.campaign, out, part)
+    generate_part(snakemake.params.campaign, out, part, progress=log.info)
     log.info("done")

@@ -236,3 +236,44 @@ def test_a_candidate_needing_shifts_beyond_the_table_is_not_evaluated():
     assert "beyond the table" in cand.check(cases, params)
     assert cand.check(cases, {**params, "master_shift_decades": 1.0}) is None
     assert "unphysical" in cand.check(cases, {**params, "master_shift_decades": 1.0, "loss_scale": 50.0})
+
+
+def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
+    import pandas as pd
+
+    from roadtex.errors import InputError
+    from roadtex.report.diagnosis_figures import micro_figure
+
+    report, frame = _diagnose(_measured(_contact_records(loads_edge_drop_m=3.5e-3), {"edge_drop_m": 3.5e-3}))
+    (tmp_path / "micro.json").write_text(report_json(report))
+    frame.to_parquet(tmp_path / "ext.parquet", index=False)
+    back = micro.read_micro_report(tmp_path / "micro.json")
+    assert back["accepted"][0]["name"] == "partial_contact"
+    ext = micro.read_micro_extended(tmp_path / "ext.parquet")
+    path = micro_figure(back, ext, tmp_path / "fig" / "micro.png")
+    assert path.stat().st_size > 20_000
+    # the figure's own evidence: the accepted cause lowers the held-out error it shows
+    held = [c for c in back["cases"] if not c["training"]]
+    assert max(c["error_before_pct"] - c["error_after_pct"] for c in held) > 0
+    # malformed inputs are named with their field
+    bad = dict(back)
+    bad["cases"] = [{k: v for k, v in back["cases"][0].items() if k != "surface"}]
+    (tmp_path / "bad.json").write_text(report_json(bad))
+    with pytest.raises(InputError, match=r"bad.json: cases\[0\].surface"):
+        micro.read_micro_report(tmp_path / "bad.json")
+    (tmp_path / "bad2.json").write_text(json.dumps({k: v for k, v in json.loads(report_json(back)).items()
+                                                    if k != "rounds"}))
+    with pytest.raises(InputError, match="bad2.json: rounds"):
+        micro.read_micro_report(tmp_path / "bad2.json")
+    frame.drop(columns="mu_extended").to_parquet(tmp_path / "bad.parquet", index=False)
+    with pytest.raises(InputError, match="bad.parquet: mu_extended"):
+        micro.read_micro_extended(tmp_path / "bad.parquet")
+    (tmp_path / "junk.parquet").write_text("not parquet")
+    with pytest.raises(InputError, match="junk.parquet: file"):
+        micro.read_micro_extended(tmp_path / "junk.parquet")
+    # with no held-out case there is nothing to show: a clear error, no figure
+    none_held = dict(back, cases=[dict(c, training=True) for c in back["cases"]])
+    with pytest.raises(ValueError, match="no held-out case"):
+        micro_figure(none_held, ext, tmp_path / "none.png")
+    assert not (tmp_path / "none.png").exists()
+    assert isinstance(ext, pd.DataFrame)

@@ -259,6 +259,72 @@ def test_bad_friction_inputs_fail_cleanly(generated, tmp_path):
     assert frame.name in text and ": size:" in text, text[-2000:]
 
 
+def test_report_renders_in_headless_chromium(generated, tmp_path):
+    """snakemake --report gives a self-contained page; Chromium renders it and shows every figure
+    and every table page the study wrote, each with its caption, under the stage categories."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    from tests.browser import headless_chromium
+
+    report = tmp_path / "report.html"
+    snakemake(generated, "--report", str(report), "--configfile", str(REPO / "config" / "test.yaml"))
+    res = generated / "results"
+    figures = sorted(str(p.relative_to(generated)) for p in (res / "figures").rglob("*.png"))
+    pages = sorted(str(p.relative_to(generated)) for p in (res / "report" / "tables").glob("*.html"))
+    # every table the study wrote has its page
+    assert {Path(p).stem for p in pages} == {p.stem for p in (res / "tables").glob("*.csv")}
+    assert len(figures) >= 20 and len(pages) >= 15
+    # self-contained: nothing is fetched when the page opens
+    assert not re.search(r'<(script|link|img|iframe)[^>]*\s(src|href)="(https?:)?//', report.read_text())
+
+    with headless_chromium() as driver:
+        driver.get(report.as_uri())
+        wait = WebDriverWait(driver, 30)
+        wait.until(lambda d: d.execute_script("return typeof app !== 'undefined' && app !== null"))
+        entries = driver.execute_script(
+            "return Object.fromEntries(Object.entries(results).map(([k, v]) => "
+            "[k, {mime: v.mime_type, caption: v.caption, size: v.data_uri.length}]))")
+        assert sorted(k for k in entries if k.startswith("results/figures/")) == figures
+        assert sorted(k for k in entries if k.startswith("results/report/tables/")) == pages
+        for path, e in entries.items():
+            assert e["caption"].strip(), f"{path} has no caption"
+            assert e["size"] > 1000, f"{path} is not embedded"
+        # the workflow description renders, with the config's seed in it
+        seed = {**yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+                **yaml.safe_load((REPO / "config" / "test.yaml").read_text())}["seed"]
+        body = driver.find_element(By.TAG_NAME, "body").text
+        assert "virtual test site" in body and str(seed) in body
+        # the stage categories, numbered so that the menu's alphabetical order is the stage order
+        cats = driver.execute_script("return Object.keys(categories)")
+        assert sorted(cats) == ["1 Roads", "2 Measurement accuracy", "3 Vehicle", "4 Friction", "5 Diagnosis",
+                                "6 Tables"], cats
+        menu = driver.find_element(By.TAG_NAME, "nav").text if driver.find_elements(By.TAG_NAME, "nav") else body
+        for c in cats:
+            assert c in menu, (c, menu)
+        for path in figures:
+            driver.execute_script("app.setView({content: 'img', contentPath: results[arguments[0]].data_uri, "
+                                  "resultPath: arguments[0]})", path)
+            width = wait.until(lambda d: d.execute_script(
+                "const i = document.querySelector('#app img[src^=\"data:image/png\"]');"
+                "return i && i.complete && i.src === results[arguments[0]].data_uri ? i.naturalWidth : false", path))
+            assert width >= 400, (path, width)
+        for path in pages:
+            driver.execute_script("app.setView({content: 'html', contentPath: results[arguments[0]].data_uri, "
+                                  "resultPath: arguments[0]})", path)
+            frame = wait.until(lambda d: d.find_element(By.TAG_NAME, "iframe"))
+            driver.switch_to.frame(frame)
+            try:
+                rows = wait.until(lambda d: d.find_elements(By.CSS_SELECTOR, "table tbody tr"))
+                title = driver.find_element(By.TAG_NAME, "h1").text
+            finally:
+                driver.switch_to.default_content()
+            assert rows and title, path
+            if Path(path).stem.startswith("table"):
+                assert "Table" in title, (path, title)
+        driver.save_screenshot(str(tmp_path / "report.png"))
+
+
 def test_second_run_has_nothing_to_do(generated):
     proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
     assert "Nothing to be done" in proc.stdout + proc.stderr

@@ -72,8 +72,8 @@ from roadtex.friction.tilted_face import TiltedFace
 
 __all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "PartialContact", "RubberWarmup",
            "ShiftTable",
-           "extended_predictions", "micro_candidates", "micro_cases", "predict", "run_micro_diagnosis",
-           "shift_table", "training_speeds"]
+           "extended_predictions", "micro_candidates", "micro_cases", "predict", "read_micro_extended",
+           "read_micro_report", "run_micro_diagnosis", "shift_table", "training_speeds"]
 
 #: The state of an unextended case (see :func:`predict`).
 BASE_STATE = {"loss_scale": 1.0, "tg_C": None, "warmup_length_m": None, "adhesion_mu": 0.0,
@@ -764,3 +764,40 @@ def extended_predictions(cases: Sequence[Case], final: Sequence[Case]) -> pd.Dat
             "training": c0.training, "x_m": r.x_m, "mu_measured": c0.measured, "mu_baseline": c0.predicted,
             "mu_extended": c1.predicted}))
     return pd.concat(frames, ignore_index=True)
+
+
+MICRO_REPORT_KEYS = ("accepted", "rounds", "cases", "error_before_pct", "error_after_pct", "extension")
+EXTENDED_COLUMNS = ("surface", "displacement_mm", "speed_m_min", "training", "x_m", "mu_measured", "mu_baseline",
+                    "mu_extended")
+
+
+def read_micro_report(path) -> dict:
+    """A micro diagnosis report (``results/diagnosis/micro.json``), its top-level keys and cases checked."""
+    from roadtex.errors import InputError
+    from roadtex.tables.records import read_json_records
+
+    report = read_json_records([path], MICRO_REPORT_KEYS, "micro diagnosis report")[0]
+    for key in ("accepted", "rounds", "cases"):
+        if not isinstance(report[key], list):
+            raise InputError(path, key, f"a list, got {type(report[key]).__name__}")
+    for k, c in enumerate(report["cases"]):
+        missing = [f for f in ("case", "training", "surface", "displacement_mm", "speed_m_min", "error_before_pct",
+                               "error_after_pct") if not isinstance(c, dict) or f not in c]
+        if missing:
+            raise InputError(path, f"cases[{k}].{missing[0]}", "missing; expected the per-case record of "
+                             "run_micro_diagnosis")
+    return report
+
+
+def read_micro_extended(path) -> pd.DataFrame:
+    """The extended estimates (``results/diagnosis/micro_extended.parquet``), their columns checked."""
+    from roadtex.errors import InputError
+
+    try:
+        df = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(path, "file", f"not a readable Parquet table ({exc})") from exc
+    missing = [c for c in EXTENDED_COLUMNS if c not in df.columns]
+    if missing:
+        raise InputError(path, missing[0], f"column missing; expected {', '.join(EXTENDED_COLUMNS)}")
+    return df

@@ -1,11 +1,12 @@
-"""The macro diagnosis's evidence figure: where the residual was, what the extension took away."""
+"""The diagnosis's evidence figures: where the residual was, which candidates gained, what the extension took away."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from roadtex.diagnosis.vehicle_cases import vehicle_case
 
@@ -21,7 +22,8 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     import matplotlib.pyplot as plt
 
     channels = list(report["channels"])
-    fig, axes = plt.subplots(3, 1, figsize=(9, 10), constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, figsize=(9, 13.5), constrained_layout=True,
+                             gridspec_kw={"height_ratios": [1, 1, 1.2, 1]})
     ax = axes[0]
     before = [report["channels"][c]["error_before_pct"] for c in channels]
     after = [report["channels"][c]["error_after_pct"] for c in channels]
@@ -67,9 +69,94 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     ax.set_xlabel("distance along the section, m")
     ax.set_ylabel(profile)
     ax.legend(fontsize=8, loc="best")
+    verdict_panel(axes[3], report["channels"][profile]["rounds"], f"Candidates on {profile}, round by round")
     fig.suptitle("Figure: macro diagnosis (results/diagnosis/macro.json)", fontsize=9)
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
+    import matplotlib.pyplot as plt
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def verdict_panel(ax, rounds: Sequence[Mapping], title: str) -> None:
+    """Every candidate's held-out gain (Eq. 22 points) with two standard errors, one row per
+    candidate and round: accepted in green, the baseline re-fit (the bar a named cause must beat)
+    hatched, the rest grey. An unfitted candidate has no bar and says so."""
+    accepted_rounds = {}
+    rows = [v for v in rounds]
+    y = np.arange(len(rows))[::-1]
+    for yy, v in zip(y, rows):
+        gain = v.get("mean_gain_pct")
+        se = v.get("gain_se_pct")
+        colour = "tab:green" if v.get("passed") and not v.get("baseline") else "0.6"
+        ok = gain is not None and np.isfinite(gain)
+        if ok:
+            ax.barh(yy, gain, xerr=2 * se if se is not None and np.isfinite(se) else None, color=colour,
+                    hatch="//" if v.get("baseline") else None, edgecolor="0.3", lw=0.4, capsize=2)
+        else:
+            ax.text(0, yy, " not scored", va="center", fontsize=6, color="0.4")
+        if v.get("passed") and not v.get("baseline"):
+            accepted_rounds[v["round"]] = v["name"]
+    names = [f"r{v['round']} {v['name']}" + (" (baseline re-fit)" if v.get("baseline") else "") for v in rows]
+    ax.set_yticks(y, names, fontsize=6)
+    ax.axvline(0, color="0.3", lw=0.6)
+    ax.set_xlabel("held-out gain, Eq. 22 points (bar: mean, whisker: 2 standard errors)")
+    found = ", ".join(f"round {k}: {n}" for k, n in sorted(accepted_rounds.items())) or "none"
+    ax.set_title(f"{title} (passed: {found})", fontsize=9)
+    ax.grid(axis="x", alpha=0.3)
+
+
+def micro_figure(report: Mapping, extended: pd.DataFrame, path) -> Path:
+    """Three panels: every candidate's held-out gain per round; each held-out case's Eq. 22 error
+    before and after the accepted causes; the friction along the drag line of the held-out case the
+    extension helped most, measured against the baseline and the extended estimate."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = [c for c in report["cases"] if not c["training"]]
+    if not cases:
+        raise ValueError("the micro diagnosis report has no held-out case to show")
+    fig, axes = plt.subplots(3, 1, figsize=(9, 12.5), constrained_layout=True,
+                             gridspec_kw={"height_ratios": [1.3, 1, 1]})
+    names = ", ".join(v["name"] for v in report["accepted"]) or "none"
+    verdict_panel(axes[0], report["rounds"], "Candidates on the friction coefficient, round by round")
+
+    ax = axes[1]
+    cases = sorted(cases, key=lambda c: (c["surface"], c["displacement_mm"], c["speed_m_min"]))
+    pos = np.arange(len(cases))
+    ax.bar(pos - 0.2, [c["error_before_pct"] for c in cases], 0.4, label="baseline estimate")
+    ax.bar(pos + 0.2, [c["error_after_pct"] for c in cases], 0.4, label=f"extended ({names})")
+    ax.set_xticks(pos, [f"{c['surface']}\n{c['displacement_mm']:g} mm\n{c['speed_m_min']:g} m/min" for c in cases],
+                  fontsize=6)
+    ax.set_ylabel("held-out Eq. 22 error, %")
+    ax.set_title(f"Held-out cases: {report['error_before_pct']:.1f} % before, "
+                 f"{report['error_after_pct']:.1f} % after (means)", fontsize=9)
+    ax.legend(fontsize=8)
+
+    ax = axes[2]
+    best = max(cases, key=lambda c: c["error_before_pct"] - c["error_after_pct"])
+    sel = extended[(extended["surface"] == best["surface"]) & (extended["displacement_mm"] == best["displacement_mm"])
+                   & (extended["speed_m_min"] == best["speed_m_min"])]
+    if sel.empty:
+        raise ValueError(f"the extended estimates have no rows for held-out case {best['case']}")
+    x = sel["x_m"].to_numpy() * 1e3
+    ax.plot(x, sel["mu_measured"], "k-", lw=0.8, label="measured (drag test)")
+    ax.plot(x, sel["mu_baseline"], "-", lw=0.9, label=f"baseline estimate ({best['error_before_pct']:.1f} %)")
+    ax.plot(x, sel["mu_extended"], "-", lw=0.9, label=f"extended estimate ({best['error_after_pct']:.1f} %)")
+    ax.set_xlabel("position along the drag line, mm")
+    ax.set_ylabel("friction coefficient")
+    which = "the case the extension helped most" if report["accepted"] else "no cause accepted: extended = baseline"
+    ax.set_title(f"Held-out {best['surface']}, {best['displacement_mm']:g} mm, {best['speed_m_min']:g} m/min "
+                 f"({which})", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle("Figure: micro diagnosis (results/diagnosis/micro.json)", fontsize=9)
+    return _save(fig, path)

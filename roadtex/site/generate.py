@@ -189,7 +189,21 @@ def configured_effects(cfg: dict) -> dict:
                       for e in ((cfg.get("micro") or {}).get("effects") or [])]}
 
 
-def _write_part(cfg: dict, out: Path, part: str) -> None:
+def _steps(progress):
+    """A vehicle run's ``progress(i, n)`` as messages, at most every tenth of the run."""
+    if progress is None:
+        return None
+    last = [-1]
+
+    def report(i, n):
+        decile = int(10 * i / n)
+        if decile > last[0]:
+            last[0] = decile
+            progress(f"step {i} of {n} ({100 * i / n:.0f} %)")
+    return report
+
+
+def _write_part(cfg: dict, out: Path, part: str, progress=None) -> None:
     seed = int(cfg["seed"])
     if part == "core":
         _write_core(cfg, out)
@@ -199,17 +213,18 @@ def _write_part(cfg: dict, out: Path, part: str) -> None:
     elif part.startswith("stereo_") and part.removeprefix("stereo_") in cfg["stereo_rig"]["sections"]:
         name = part.removeprefix("stereo_")
         site = build_site(cfg, seed)
-        stereo.write_road_run(cfg["stereo_rig"], seed, site[name], SITE_SECTIONS.index(name), out)
+        stereo.write_road_run(cfg["stereo_rig"], seed, site[name], SITE_SECTIONS.index(name), out, progress)
     elif part in parts(cfg) and part.startswith("wft_"):
-        trailer_runs.write_run(cfg, int(part.removeprefix("wft_")), out)
+        trailer_runs.write_run(cfg, int(part.removeprefix("wft_")), out, _steps(progress))
     elif part in micro_campaign.parts(cfg):
-        micro_campaign.write_part(cfg, part, out)
+        micro_campaign.write_part(cfg, part, out, progress)
     else:
         raise ValueError(f"unknown campaign part {part!r}; parts are {parts(cfg)}")
 
 
-def generate_part(cfg: dict, out_dir: str | Path, part: str) -> Path:
-    """Write one part of the campaign (see :func:`parts`) into ``out_dir``.
+def generate_part(cfg: dict, out_dir: str | Path, part: str, progress=None) -> Path:
+    """Write one part of the campaign (see :func:`parts`) into ``out_dir``; ``progress(message)``
+    is told of the long parts' steps (pairs rendered, run steps, drag runs written).
 
     Files are written into a temporary folder and moved into place at the
     end; existing files of the same names are replaced, nothing else in
@@ -220,7 +235,7 @@ def generate_part(cfg: dict, out_dir: str | Path, part: str) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=".generating-", dir=out_dir))
     try:
         (tmp / "c").mkdir()
-        _write_part(cfg, tmp / "c", part)
+        _write_part(cfg, tmp / "c", part, progress)
         for src in sorted((tmp / "c").rglob("*")):
             if src.is_file():
                 dst = out_dir / src.relative_to(tmp / "c")

@@ -392,7 +392,11 @@ def section_clouds(campaign, section: str, calibration_json: str | Path, params:
         bias = DisparityBias.from_json(bias_json)
         bias.check_rectification(rect, bias_json)
     pairs = read_pairs_csv(m.path)
-    return [reconstruct_pair(p.pair_id, p.left, p.right, calib, rect, params["correlation"], bias) for p in pairs]
+    clouds = []
+    for k, p in enumerate(pairs, 1):
+        clouds.append(reconstruct_pair(p.pair_id, p.left, p.right, calib, rect, params["correlation"], bias))
+        log.info("pair %d of %d correlated (%.0f %%)", k, len(pairs), 100 * k / len(pairs))
+    return clouds
 
 
 def read_odometry(path: Path, n_pairs: int) -> np.ndarray:

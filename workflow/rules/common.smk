@@ -712,6 +712,7 @@ def diagnosis_targets():
             "results/diagnosis/micro_extended.parquet",
             "results/tables/diagnosis_micro.csv",
             "results/tables/diagnosis_micro.md",
+            "results/figures/diagnosis/micro.png",
         ]
     return out
 
@@ -723,3 +724,56 @@ def extended_run_files():
     return [
         f"results/diagnosis/macro/extended/{f}" for f in ("series.parquet", "run.json")
     ]
+
+
+def for_report(paths, category):
+    """Figures marked for the report, each with the caption named for its file (traces_<surface>
+    share one); captions live in workflow/report/figures/."""
+    out = []
+    for p in paths:
+        stem = Path(p).stem
+        caption = "traces" if stem.startswith("traces_") else stem
+        # (report( must not start a line here: the Snakefile parser would read the keyword)
+        flagged = report(
+            p, caption=f"../report/figures/{caption}.rst", category=category
+        )
+        out.append(flagged)
+    return out
+
+
+def _report_tables():
+    """Every table the configured stages write: name -> its CSV, Markdown and (Tables 2-9) sidecar;
+    and the report subcategory each is listed under."""
+    groups = {"road_summary": "Roads"}
+    if GENERATED and any(_SOURCE[s] == "stereo" for s in ROAD_SECTIONS):
+        groups["measurement_accuracy"] = "Roads"
+    groups.update({t: "Thesis tables" for t in VEHICLE_TABLES})
+    if VEHICLE_TABLES:
+        groups["vehicle_runs"] = "Vehicle"
+    groups.update({t: "Thesis tables" for t in FRICTION_TABLES})
+    if FRICTION_TABLES:
+        groups.update(friction_models="Friction", friction_conditions="Friction")
+    if MACRO_PLAN is not None:
+        groups["diagnosis_macro"] = "Diagnosis"
+    if MICRO_PLAN is not None:
+        groups["diagnosis_micro"] = "Diagnosis"
+    if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
+        groups["diagnosis_validation"] = "Diagnosis"
+    groups["claims"] = "Thesis tables"
+    sidecars = set(VEHICLE_TABLES) | set(FRICTION_TABLES)
+    tables = {
+        name: {
+            "csv": f"results/tables/{name}.csv",
+            "md": f"results/tables/{name}.md",
+            **({"sidecar": f"results/tables/{name}.json"} if name in sidecars else {}),
+        }
+        for name in groups
+    }
+    return tables, groups
+
+
+REPORT_TABLES, REPORT_TABLE_GROUPS = _report_tables()
+
+
+def report_targets():
+    return [f"results/report/tables/{name}.html" for name in REPORT_TABLES]

@@ -79,7 +79,7 @@ if MACRO_PLAN is not None:
             extended=extended_run_files(),
             measured=measured_run_files(),
         output:
-            "results/figures/diagnosis/macro.png",
+            for_report(["results/figures/diagnosis/macro.png"], "5 Diagnosis"),
         log:
             "results/logs/plot_diagnosis.log",
         params:
@@ -125,6 +125,17 @@ if MICRO_PLAN is not None:
             max_causes=DIAGNOSIS["max_causes"],
         script:
             "../../scripts/diagnose_micro.py"
+
+    rule plot_diagnosis_micro:
+        input:
+            report="results/diagnosis/micro.json",
+            extended="results/diagnosis/micro_extended.parquet",
+        output:
+            for_report(["results/figures/diagnosis/micro.png"], "5 Diagnosis"),
+        log:
+            "results/logs/plot_diagnosis_micro.log",
+        script:
+            "../../scripts/plot_diagnosis_micro.py"
 
 
 if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):

@@ -219,7 +219,7 @@ rule plot_friction:
         ],
         tables=[f"results/tables/{t}.csv" for t in FRICTION_TABLES],
     output:
-        friction_figures(),
+        for_report(friction_figures(), "4 Friction"),
     log:
         "results/logs/plot_friction.log",
     params:

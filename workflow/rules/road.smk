@@ -79,8 +79,8 @@ rule plot_road:
     output:
         report(
             "results/figures/road_{section}_{res}mm.png",
-            caption="../report/road_figure.rst",
-            category="Roads",
+            caption="../report/figures/road.rst",
+            category="1 Roads",
             labels={"section": "{section}", "resolution": "{res} mm"},
         ),
     log:
@@ -99,11 +99,7 @@ rule road_summary:
             for r in road_resolutions(s)
         ],
     output:
-        csv=report(
-            "results/tables/road_summary.csv",
-            caption="../report/road_summary.rst",
-            category="Tables",
-        ),
+        csv="results/tables/road_summary.csv",
         md="results/tables/road_summary.md",
     log:
         "results/logs/road_summary.log",

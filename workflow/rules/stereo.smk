@@ -108,16 +108,12 @@ if GENERATED and STEREO_SECTIONS:
                 if road_source(s) == "stereo"
             ],
         output:
-            csv=report(
-                "results/tables/measurement_accuracy.csv",
-                caption="../report/measurement_accuracy.rst",
-                category="Tables",
-            ),
+            csv="results/tables/measurement_accuracy.csv",
             md="results/tables/measurement_accuracy.md",
             png=report(
                 "results/figures/measurement_accuracy.png",
-                caption="../report/measurement_accuracy.rst",
-                category="Measurement accuracy",
+                caption="../report/figures/measurement_accuracy.rst",
+                category="2 Measurement accuracy",
             ),
         log:
             "results/logs/measurement_accuracy.log",

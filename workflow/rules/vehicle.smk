@@ -75,7 +75,7 @@ rule plot_vehicle:
         runs=vehicle_run_files(),
         measured=measured_run_files(),
     output:
-        vehicle_figures(),
+        for_report(vehicle_figures(), "3 Vehicle"),
     log:
         "results/logs/plot_vehicle.log",
     params:

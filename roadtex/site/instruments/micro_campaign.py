@@ -691,7 +691,7 @@ def write_drag_surface(spec: MicroCampaignSpec, site: dict[str, Section], surfac
         progress(f"{surface}: surface prepared ({line.n_stations} stations)")
     lepton = lepton_camera(spec)
     loads: dict[float, ft.LoadedDrag] = {}
-    for run in runs:
+    for k, run in enumerate(runs, 1):
         if run.displacement_m not in loads:
             loads[run.displacement_m] = prepared.loaded(run.displacement_m)
         result = ft.simulate_drag(loads[run.displacement_m], run.speed_m_min, _rng(spec.seed, "drag", *_run_keys(run)))
@@ -714,7 +714,7 @@ def write_drag_surface(spec: MicroCampaignSpec, site: dict[str, Section], surfac
                      "frames": [spec.seed, MICRO_STREAM, STREAMS["run_frames"], *_run_keys(run)]},
         })
         if progress:
-            progress(f"{run.run_id} written")
+            progress(f"{run.run_id} written (run {k} of {len(runs)}, {100 * k / len(runs):.0f} %)")
 
 
 def write_part(cfg: dict, part: str, out: Path, progress=None) -> None:

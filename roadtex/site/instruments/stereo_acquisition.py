@@ -75,11 +75,16 @@ def _imwrite(path: Path, image: np.ndarray) -> None:
         raise OSError(f"could not write {path}")
 
 
-def _write_pairs(folder: Path, prefix: str, image_pairs, extra: dict | None = None) -> None:
-    """PNG images of the pairs and the pairs CSV (columns of ``extra`` added per pair)."""
+def _write_pairs(folder: Path, prefix: str, image_pairs, extra: dict | None = None, progress=None,
+                 total: int | None = None) -> None:
+    """PNG images of the pairs and the pairs CSV (columns of ``extra`` added per pair);
+    ``progress(message)`` after each pair (of ``total``)."""
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, (left, right) in enumerate(image_pairs):
+        if progress:
+            of = f" of {total} ({100 * (k + 1) / total:.0f} %)" if total else ""
+            progress(f"{prefix} {k + 1}{of} rendered")
         names = (f"{prefix}_{k:03d}_left.png", f"{prefix}_{k:03d}_right.png")
         _imwrite(folder / names[0], left)
         _imwrite(folder / names[1], right)
@@ -166,12 +171,13 @@ def run_poses(cfg: dict, seed: int, section: Section, index: int):
     return rig, poses, start + reading, np.random.default_rng(s_noise)
 
 
-def write_road_run(cfg: dict, seed: int, section: Section, index: int, out: Path) -> None:
-    """Image pairs of one section, their CSV with odometry, and the true poses."""
+def write_road_run(cfg: dict, seed: int, section: Section, index: int, out: Path, progress=None) -> None:
+    """Image pairs of one section, their CSV with odometry, and the true poses (``progress(message)``
+    after each pair)."""
     rig, poses, odo, rng = run_poses(cfg, seed, section, index)
     params = render_params(cfg)
     _write_pairs(out / stereo_dir(section.name), "pair", render_road_run(rig, poses, section, rng, params),
-                 {"odometry_m": odo})
+                 {"odometry_m": odo}, progress, len(poses))
     truth = out / "truth" / "stereo"
     truth.mkdir(parents=True, exist_ok=True)
     true_rows = []
