@@ -242,7 +242,7 @@ def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
     import pandas as pd
 
     from roadtex.errors import InputError
-    from roadtex.report.diagnosis_figures import micro_figure
+    from roadtex.report.diagnosis_figures import causes_figure, micro_figure
 
     report, frame = _diagnose(_measured(_contact_records(loads_edge_drop_m=3.5e-3), {"edge_drop_m": 3.5e-3}))
     (tmp_path / "micro.json").write_text(report_json(report))
@@ -252,6 +252,17 @@ def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
     ext = micro.read_micro_extended(tmp_path / "ext.parquet")
     path = micro_figure(back, ext, tmp_path / "fig" / "micro.png")
     assert path.stat().st_size > 20_000
+    # each accepted cause carries its evidence: the residual it met and what it explains of it,
+    # on a held-out case, and explaining it leaves less
+    ev = back["accepted"][0]["evidence"]
+    held_ids = {c["case"] for c in back["cases"] if not c["training"]}
+    assert ev["case"] in held_ids and ev["axis"] == "x_m" and len(ev["x"]) == len(ev["explained"]) <= 800
+    r, e = np.asarray(ev["residual_before"], float), np.asarray(ev["explained"], float)
+    ok = np.isfinite(r) & np.isfinite(e)
+    assert np.sum((r - e)[ok] ** 2) < 0.5 * np.sum(r[ok] ** 2)
+    assert ev["error_after_pct"] < ev["error_before_pct"]
+    assert causes_figure([("", v) for v in back["accepted"]], tmp_path / "causes.png", "t").stat().st_size > 20_000
+    assert causes_figure([], tmp_path / "none_causes.png", "t").is_file()
     # the figure's own evidence: the accepted cause lowers the held-out error it shows
     held = [c for c in back["cases"] if not c["training"]]
     assert max(c["error_before_pct"] - c["error_after_pct"] for c in held) > 0

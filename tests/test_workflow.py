@@ -325,9 +325,34 @@ def test_report_renders_in_headless_chromium(generated, tmp_path):
         driver.save_screenshot(str(tmp_path / "report.png"))
 
 
+def test_snakefmt_and_lint_are_clean(tmp_path):
+    """snakefmt --check passes and snakemake --lint finds nothing but the one lint a pip-only
+    workflow cannot meet (a conda environment or container per rule: the pinned requirements
+    are the environment here; ../shared/notes/snakemake.md)."""
+    files = [str(REPO / "Snakefile"), *map(str, sorted((REPO / "workflow" / "rules").glob("*.smk")))]
+    fmt = subprocess.run([sys.executable, "-m", "snakefmt", "--check", *files], capture_output=True, text=True)
+    assert fmt.returncode == 0, fmt.stdout + fmt.stderr
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "--lint", "--configfile", str(REPO / "config" / "test.yaml")],
+                          capture_output=True, text=True, cwd=tmp_path)
+    text = proc.stdout + proc.stderr
+    lints = re.findall(r"^    \* (.+?):$", text, flags=re.M)
+    assert lints, text[-3000:]  # the container lint is always there: the lint ran
+    others = [x for x in lints if x != "Specify a conda environment or container for each rule."]
+    assert not others, "\n".join(sorted(set(others)))
+    assert "Lints for snakefile" not in text, text[-3000:]
+
+
 def test_second_run_has_nothing_to_do(generated):
     proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
     assert "Nothing to be done" in proc.stdout + proc.stderr
+    # and the summary of every output agrees: each is there, none has an update pending
+    proc = snakemake(generated, "--summary", "--configfile", str(REPO / "config" / "test.yaml"))
+    rows = [line.split("\t") for line in proc.stdout.splitlines() if "\t" in line]
+    head, body = rows[0], rows[1:]
+    status, plan = head.index("status"), head.index("plan")
+    assert len(body) > 100, proc.stdout[-2000:]
+    pending = [r[0] for r in body if r[plan] != "no update" or r[status] not in ("ok",)]
+    assert not pending, pending[:20]
 
 
 def test_processing_never_needs_truth(generated, tmp_path):

@@ -593,8 +593,10 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
             best, best_cand = base, baseline
         if best is None:
             break
-        accepted.append(dict(best.as_dict(), round=k, signature=best_cand.signature))
-        current = [best_cand.update(c, best.params) for c in current]
+        updated = [best_cand.update(c, best.params) for c in current]
+        accepted.append(dict(best.as_dict(), round=k, signature=best_cand.signature, region=best_cand.region,
+                             evidence=cause_evidence(current, updated)))
+        current = updated
         if best_cand is baseline:
             baseline_used = True
         else:
@@ -614,6 +616,35 @@ def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: C
               "residual_by_segment": {"before": _segment_rms([c for c in cases if not c.training]),
                                       "after": _segment_rms(held)}}
     return (result, current) if return_cases else result
+
+
+#: Most samples an accepted cause's evidence keeps (a figure's worth, not the whole run).
+EVIDENCE_SAMPLES = 800
+
+
+def cause_evidence(before: Sequence[Case], after: Sequence[Case], max_samples: int = EVIDENCE_SAMPLES) -> dict:
+    """What an accepted cause explains, on the held-out case it helped most: the residual it met
+    and the change of the prediction it made, on the case's axis (``meta['distance_m']`` or
+    ``meta['x_m']``, else the sample index), at most ``max_samples`` evenly strided samples."""
+    pairs = [(b, a) for b, a in zip(before, after) if not b.training]
+    if not pairs:
+        return {}
+    gains = [b.error_pct() - a.error_pct() for b, a in pairs]
+    k = int(np.nanargmax(np.where(np.isfinite(gains), gains, -np.inf)))
+    b, a = pairs[k]
+    for name in ("distance_m", "x_m"):
+        axis = b.meta.get(name)
+        if axis is not None and np.shape(axis) == b.measured.shape:
+            break
+    else:
+        name, axis = "sample", np.arange(b.measured.size, dtype=float)
+    stride = max(1, math.ceil(b.measured.size / max_samples))
+    sl = slice(None, None, stride)
+    return {"case": b.case_id, "axis": name, "x": np.asarray(axis, dtype=float)[sl].tolist(),
+            "residual_before": (b.measured - b.predicted)[sl].tolist(),
+            "explained": (a.predicted - b.predicted)[sl].tolist(),
+            "labels": None if b.labels is None else [str(v) for v in np.asarray(b.labels)[sl]],
+            "error_before_pct": b.error_pct(), "error_after_pct": a.error_pct()}
 
 
 def _segment_rms(cases: Sequence[Case]) -> dict:

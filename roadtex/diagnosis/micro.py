@@ -254,7 +254,7 @@ def micro_cases(records: Sequence[MicroRecord], cfg: Mapping, model: Mapping) ->
         measured = np.asarray(r.measured, dtype=np.float64)
         sliding = x - x[0]
         labels = np.where(sliding < start_m, START, REST)
-        meta = {"record": r, "sliding_m": sliding, "speed_m_s": r.speed_m_min / 60.0,
+        meta = {"record": r, "x_m": x, "sliding_m": sliding, "speed_m_s": r.speed_m_min / 60.0,
                 "model_tg_C": float(model["tg_C"]), "reference_C": float(model["reference_temperature_C"]),
                 "state": dict(BASE_STATE), "surface": r.surface, "displacement_mm": r.displacement_mm,
                 "speed_m_min": r.speed_m_min}

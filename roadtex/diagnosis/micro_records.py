@@ -136,7 +136,8 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
     faces: dict = {}
     native = {s: min(k[3] for k in estimates if k[0] == s) for s in {k[0] for k in estimates}}
     records = []
-    for key in sorted(k for k in estimates if k[3] == native[k[0]]):
+    keys = sorted(k for k in estimates if k[3] == native[k[0]])
+    for key in keys:
         surface, d, v, _ = key
         est = estimates[key]
         meta = est.attrs["meta"]
@@ -185,5 +186,6 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
                                    T_before, T_after, fine, pressure, face, float(cond["fz_N"])))
         if progress:
-            progress(f"{records[-1].case_id}: table of {len(nodes)} shifts")
+            progress(f"{records[-1].case_id}: table of {len(nodes)} shifts (record {len(records)} of {len(keys)}, "
+                     f"{100 * len(records) / len(keys):.0f} %)")
     return records

@@ -160,3 +160,66 @@ def micro_figure(report: Mapping, extended: pd.DataFrame, path) -> Path:
     ax.grid(alpha=0.3)
     fig.suptitle("Figure: micro diagnosis (results/diagnosis/micro.json)", fontsize=9)
     return _save(fig, path)
+
+
+def _spans(labels, region):
+    """(start, end) index runs where ``labels == region``."""
+    inside = np.asarray([lab == region for lab in labels])
+    edges = np.flatnonzero(np.diff(np.r_[False, inside, False].astype(int)))
+    return list(zip(edges[::2], edges[1::2] - 1))
+
+
+def causes_figure(causes: Sequence[tuple[str, Mapping]], path, title: str) -> Path:
+    """One panel per accepted cause: the held-out residual it met and what it explains of it, on
+    the held-out case it helped most, its region shaded, its gain and signature in the title.
+
+    ``causes`` pairs a label (the channel, or ``""``) with an accepted verdict carrying
+    ``evidence`` (:func:`roadtex.diagnosis.engine.cause_evidence`). With none, one panel says so.
+    """
+    import textwrap
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = max(1, len(causes))
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.9 * n + 0.6), constrained_layout=True, squeeze=False)
+    if not causes:
+        ax = axes[0, 0]
+        ax.text(0.5, 0.5, "No cause passed: the held-out gains of every candidate stayed within the noise\n"
+                "floor or below the baseline re-fit (see the candidates figure and table).",
+                ha="center", va="center", fontsize=9)
+        ax.set_axis_off()
+    for ax, (label, v) in zip(axes[:, 0], causes):
+        ev = v.get("evidence") or {}
+        head = f"{label + ': ' if label else ''}round {v['round']} {v['name']}: held-out gain " \
+               f"{v['mean_gain_pct']:.3g} +- {v['gain_se_pct']:.2g} points"
+        if not ev:
+            ax.text(0.5, 0.5, "no held-out evidence recorded", ha="center", va="center", fontsize=8)
+            ax.set_title(head, fontsize=9)
+            continue
+        x = np.asarray(ev["x"], dtype=float)
+        scale = 1e3 if ev["axis"] in ("distance_m", "x_m") and np.nanmax(np.abs(x)) < 1.0 else 1.0
+        unit = {"distance_m": "distance", "x_m": "position along the drag line"}.get(ev["axis"], "sample")
+        unit += ", mm" if scale == 1e3 else (", m" if ev["axis"] != "sample" else "")
+        xs = x * scale
+        resid = np.asarray(ev["residual_before"], dtype=float)
+        expl = np.asarray(ev["explained"], dtype=float)
+        if v.get("region") and ev.get("labels"):
+            for i0, i1 in _spans(ev["labels"], v["region"]):
+                ax.axvspan(xs[i0], xs[i1], color="tab:orange", alpha=0.12, lw=0)
+        ax.plot(xs, resid, color="0.45", lw=0.7, label="residual before (measured - model)")
+        ax.plot(xs, expl, color="tab:red", lw=1.0, label="what the cause explains (extended - model)")
+        ax.plot(xs, resid - expl, color="tab:blue", lw=0.6, alpha=0.7, label="residual after")
+        ax.axhline(0, color="0.3", lw=0.5)
+        ax.set_xlabel(unit)
+        ax.set_title(head + f"; case {ev['case']}: {ev['error_before_pct']:.2f} -> {ev['error_after_pct']:.2f} %"
+                     + ("" if not v.get("region") else f" (shaded: {v['region']})"), fontsize=8)
+        if v.get("signature"):
+            ax.text(0.01, 0.02, textwrap.fill("signature: " + v["signature"], 130), transform=ax.transAxes,
+                    fontsize=6, va="bottom", color="0.25")
+        ax.legend(fontsize=6, loc="upper right")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)

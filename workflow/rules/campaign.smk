@@ -93,6 +93,6 @@ if GENERATED:
             params:
                 campaign=SITE_CONFIG,
                 part=_part,
-                out_dir=CAMPAIGN_DIR,
+                out_dir=campaign_root(campaign_files(SITE_CONFIG, _part)[0]),
             script:
                 "../../scripts/generate_campaign.py"

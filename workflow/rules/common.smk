@@ -156,6 +156,12 @@ def stereo_clouds_inputs(wildcards):
     return out
 
 
+def campaign_root(relative):
+    """The campaign folder of a generating rule whose first output is ``relative`` inside it, derived
+    from the output (not hard-coded, so that storage plugins can rewrite the paths)."""
+    return lambda w, output: str(output[0])[: -len(relative) - 1]
+
+
 def campaign_targets():
     """Every file of a generated campaign (a user's campaign exists already)."""
     if not GENERATED:
@@ -703,6 +709,7 @@ def diagnosis_targets():
             "results/tables/diagnosis_macro.md",
             "results/diagnosis/macro/extended/series.parquet",
             "results/figures/diagnosis/macro.png",
+            "results/figures/diagnosis/macro_causes.png",
         ]
     if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
         out += ["results/tables/diagnosis_validation.csv"]
@@ -713,6 +720,7 @@ def diagnosis_targets():
             "results/tables/diagnosis_micro.csv",
             "results/tables/diagnosis_micro.md",
             "results/figures/diagnosis/micro.png",
+            "results/figures/diagnosis/micro_causes.png",
         ]
     return out
 
@@ -724,6 +732,26 @@ def extended_run_files():
     return [
         f"results/diagnosis/macro/extended/{f}" for f in ("series.parquet", "run.json")
     ]
+
+
+# The claims scorecard's inputs (workflow/rules/claims.smk).
+from roadtex.tables.claims import thesis_files
+
+THESIS_TABLES_DIR = os.path.join(
+    workflow.basedir, config["claims"]["thesis_tables_dir"]
+)
+
+
+def claims_tables():
+    out = [f"results/tables/{t}.csv" for t in VEHICLE_TABLES + FRICTION_TABLES]
+    if VEHICLE_TABLES:
+        out.append("results/tables/vehicle_runs.csv")
+    if FRICTION_TABLES:
+        out += [
+            "results/tables/friction_conditions.csv",
+            "results/friction/thermal/temperatures.csv",
+        ]
+    return out
 
 
 def for_report(paths, category):

@@ -79,7 +79,13 @@ if MACRO_PLAN is not None:
             extended=extended_run_files(),
             measured=measured_run_files(),
         output:
-            for_report(["results/figures/diagnosis/macro.png"], "5 Diagnosis"),
+            for_report(
+                [
+                    "results/figures/diagnosis/macro.png",
+                    "results/figures/diagnosis/macro_causes.png",
+                ],
+                "5 Diagnosis",
+            ),
         log:
             "results/logs/plot_diagnosis.log",
         params:
@@ -131,7 +137,13 @@ if MICRO_PLAN is not None:
             report="results/diagnosis/micro.json",
             extended="results/diagnosis/micro_extended.parquet",
         output:
-            for_report(["results/figures/diagnosis/micro.png"], "5 Diagnosis"),
+            for_report(
+                [
+                    "results/figures/diagnosis/micro.png",
+                    "results/figures/diagnosis/micro_causes.png",
+                ],
+                "5 Diagnosis",
+            ),
         log:
             "results/logs/plot_diagnosis_micro.log",
         script:
