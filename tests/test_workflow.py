@@ -215,48 +215,122 @@ def test_friction_artefacts(generated):
         assert png.stat().st_size > 20_000
 
 
-def test_bad_friction_inputs_fail_cleanly(generated, tmp_path):
-    """Damaged bench files: each reader's job fails naming the file and the field, with no output."""
-    user = tmp_path / "user_campaign"
-    shutil.copytree(generated / "results" / "campaign", user, ignore=shutil.ignore_patterns("truth", ".*"))
-    log = user / "micro" / "force_table" / "concrete_d2mm_v06mpm.csv"
-    rows = log.read_text().splitlines()
-    log.write_text("\n".join(rows[:200] + rows[260:]) + "\n")  # 60 samples lost: a gap in time_s
-    frame = user / "micro" / "thermal" / "paving_d3mm_v06mpm_after.png"
+def _damage(user: Path) -> dict:
+    """Break one file per reader of a copied campaign; return target -> (job log, file, what the
+    message must say). Each damage is one a real instrument or a careless copy makes."""
     import cv2
 
-    cv2.imwrite(str(frame), np.zeros((50, 70), dtype=np.uint16))  # not a Lepton's 80 x 60
-    cal = user / "micro" / "thermal" / "calibration.csv"
-    cal.write_text("\n".join(cal.read_text().splitlines()[:4]) + "\n")  # three images: too short to fit
-    scan_path = user / "micro" / "scans" / "paving.npz"
-    with np.load(scan_path, allow_pickle=False) as npz:
+    def rows(p):
+        return p.read_text().splitlines()
+
+    def write(p, lines):
+        p.write_text("\n".join(lines) + "\n")
+
+    out = {}
+    crg = user / "profilometer" / "qc_track.crg"
+    crg.write_bytes(crg.read_bytes()[: crg.stat().st_size // 2])  # a copy cut short
+    out["results/road/qc_track/grid_1mm.npz"] = ("import_road/qc_track_1mm.log", crg.name, "OpenCRG data")
+    crg = user / "profilometer" / "trailer_block.crg"
+    b = crg.read_bytes()
+    i = b.index(b"reference_line_increment")
+    crg.write_bytes(b[:i] + b"reference_line_increment  =   5.00000000000000" + b[b.index(b"\n", i):])
+    out["results/road/trailer_block/grid_1mm.npz"] = ("import_road/trailer_block_1mm.log", crg.name,
+                                                      "dx_mm: file has a step of 5000 mm")
+    wft = {k: user / "wft" / f"trailer_5kmh_r{k}.csv" for k in (1, 2, 3, 4)}
+    r = rows(wft[1])
+    r[100], r[101] = r[101], r[100]
+    write(wft[1], r)  # two samples swapped
+    write(wft[2], [",".join(x.split(",")[:-1]) for x in rows(wft[2])])  # a channel not exported
+    r = rows(wft[3])
+    f = r[50].split(",")
+    f[3] = "overload"
+    r[50] = ",".join(f)
+    write(wft[3], r)  # the logger's overload marker in a force column
+    text = wft[4].read_text()
+    wft[4].write_text(text[: len(text) // 2])  # the log ends mid-row
+    for k, what in ((1, "time_s: not strictly increasing"), (2, "right_angle_rad: column missing"),
+                    (3, "left_fz_N: value 'overload'"), (4, "is not a finite number")):
+        out[f"results/vehicle/measured/wft_trailer_5kmh_r{k}/series.parquet"] = (
+            f"import_wft/wft_trailer_5kmh_r{k}.log", wft[k].name, what)
+    log = user / "micro" / "force_table" / "concrete_d2mm_v06mpm.csv"
+    r = rows(log)
+    write(log, r[:200] + r[260:])  # 60 samples lost
+    out["results/friction/experiment/concrete/runs.csv"] = ("friction_experiment/concrete.log", log.name,
+                                                            "time_s: gap of")
+    log = user / "micro" / "force_table" / "paving_d3mm_v06mpm.csv"
+    r = rows(log)
+    col = r[0].split(",").index("fz_N")
+    write(log, [r[0]] + [",".join(v if k != col else str(-abs(float(v))) for k, v in enumerate(x.split(",")))
+                         for x in r[1:]])  # the load cell wired with the wrong sign
+    out["results/friction/experiment/paving/runs.csv"] = ("friction_experiment/paving.log", log.name, "fz_N")
+    scan = user / "micro" / "scans" / "paving.npz"
+    with np.load(scan, allow_pickle=False) as npz:
         arrays = {k: npz[k] for k in npz.files}
     arrays["z_m"] = np.full_like(arrays["z_m"], np.nan)
-    np.savez(scan_path, **arrays)
+    np.savez(scan, **arrays)  # a scan that saw nothing
+    out["results/friction/scans/paving/native.npz"] = ("friction_scan/paving.log", scan.name, "z_m:")
+    loop = user / "micro" / "hysteresis" / "v06mpm.csv"
+    write(loop, rows(loop)[:5])  # four samples of a loop
+    out["results/friction/rubber/rubber.json"] = ("friction_rubber.log", loop.name, "rows:")
+    frame = user / "micro" / "thermal" / "paving_d3mm_v06mpm_after.png"
+    cv2.imwrite(str(frame), np.zeros((50, 70), dtype=np.uint16))  # not a Lepton's 80 x 60
+    out["results/friction/thermal/temperatures.csv"] = ("friction_temperatures.log", frame.name, ": size:")
+    (user / "stereo" / "calibration" / "cal_003_left.png").unlink()  # a view not copied
+    out["results/stereo/calibration.json"] = ("stereo_calibrate.log", "pairs.csv", "cal_003_left.png not found")
+    return out
+
+
+def test_bad_inputs_fail_cleanly(generated, tmp_path):
+    """Twelve damaged files of a user's campaign, one per reader: each job fails naming the file and
+    the problem, writes no output (nor a temporary file), the run exits non-zero and nothing the
+    user provided is changed by it."""
+    user = tmp_path / "user_campaign"
+    shutil.copytree(generated / "results" / "campaign", user, ignore=shutil.ignore_patterns("truth", ".*"))
+    targets = _damage(user)
+    assert len(targets) == 12
+    before = {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
     work = tmp_path / "work"
     work.mkdir()
     cfg = work / "user.yaml"
-    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
-    targets = {
-        "results/friction/experiment/concrete/runs.csv": ("friction_experiment/concrete.log", log.name, "time_s"),
-        "results/friction/thermal/calibration.json": ("friction_thermal_calibration.log", cal.name, "rows"),
-        "results/friction/scans/paving/native.npz": ("friction_scan/paving.log", scan_path.name, "z_m"),
-    }
+    # the profilometer roads, so that the road import reads the damaged OpenCRG files
+    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}, "road": {"source": "profilometer"}}))
     proc = subprocess.run([*SNAKEMAKE, "-d", str(work), "-j2", "--keep-going", *targets, "--configfile",
                            str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True, cwd=work)
     assert proc.returncode != 0
-    for target, (log_name, file_name, field) in targets.items():
+    for target, (log_name, file_name, what) in targets.items():
         assert not (work / target).exists(), target
         text = (work / "results" / "logs" / log_name).read_text()
-        assert file_name in text and f": {field}:" in text, text[-2000:]
-    # the wrong-size frame fails the temperatures once the calibration is good again
-    shutil.copy(generated / "results" / "campaign" / "micro" / "thermal" / "calibration.csv", cal)
-    target = "results/friction/thermal/temperatures.csv"
-    proc = subprocess.run([*SNAKEMAKE, "-d", str(work), "-j2", target, "--configfile",
-                           str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True, cwd=work)
-    assert proc.returncode != 0 and not (work / target).exists()
-    text = (work / "results" / "logs" / "friction_temperatures.log").read_text()
-    assert frame.name in text and ": size:" in text, text[-2000:]
+        assert file_name in text and what in text, (target, text[-2000:])
+    leftovers = [p for p in (work / "results").rglob("*") if p.is_file() and (p.suffix == ".tmp" or ".tmp" in p.name)]
+    assert not leftovers, leftovers
+    assert before == {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda m: m["measurements"][0].__setitem__("dx_mm", -1.0), "dx_mm"),
+    (lambda m: next(x for x in m["measurements"] if x["instrument"] == "wheel_force_transducer")
+     ["metadata"].__setitem__("speed_kmh", -5), "speed_kmh"),
+    (lambda m: m["measurements"][0].__setitem__("path", "profilometer/none.crg"), "path"),
+    (lambda m: m["measurements"][0].__setitem__("instrument", "tape_measure"), "instrument"),
+])
+def test_a_bad_manifest_fails_before_any_job(generated, tmp_path, edit, field):
+    """Manifest errors (a negative step or speed, a missing file, an unknown instrument) stop the
+    run at start, naming the manifest and the field, before any job writes anything."""
+    user = tmp_path / "c"
+    shutil.copytree(generated / "results" / "campaign", user, ignore=shutil.ignore_patterns("truth", "micro",
+                                                                                            "stereo", ".*"))
+    manifest = yaml.safe_load((user / "campaign.yaml").read_text())
+    manifest["measurements"] = [m for m in manifest["measurements"]
+                                if m["instrument"] in ("profilometer", "wheel_force_transducer")]
+    edit(manifest)
+    (user / "campaign.yaml").write_text(yaml.safe_dump(manifest, sort_keys=False))
+    cfg = tmp_path / "user.yaml"
+    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--configfile", str(REPO / "config" / "test.yaml"),
+                           str(cfg)], capture_output=True, text=True, cwd=tmp_path)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and "invalid campaign" in out and "campaign.yaml" in out and field in out, out[-3000:]
+    assert not (tmp_path / "results").exists()
 
 
 def test_report_renders_in_headless_chromium(generated, tmp_path):
@@ -340,6 +414,16 @@ def test_snakefmt_and_lint_are_clean(tmp_path):
     others = [x for x in lints if x != "Specify a conda environment or container for each rule."]
     assert not others, "\n".join(sorted(set(others)))
     assert "Lints for snakefile" not in text, text[-3000:]
+
+
+def test_every_artefact_matches_the_declared_schema(generated):
+    """Every file the test config's run wrote under results/ is declared in
+    workflow/schemas/artefacts.yaml and holds what the declaration says (columns with units and
+    ranges, grid shapes, JSON keys, figure sizes); no declared artefact is missing."""
+    from roadtex.artefacts import check_results, load_declaration
+
+    counts = check_results(generated, load_declaration(REPO / "workflow" / "schemas" / "artefacts.yaml"))
+    assert sum(counts.values()) > 150
 
 
 def test_second_run_has_nothing_to_do(generated):
