@@ -426,6 +426,34 @@ def test_every_artefact_matches_the_declared_schema(generated):
     assert sum(counts.values()) > 150
 
 
+def _planned(workdir: Path, *args: str) -> dict[str, int]:
+    """Jobs per rule a dry run plans (the job-stats table of ``-n --quiet rules``)."""
+    proc = snakemake(workdir, "-n", "--quiet", "rules", *args)
+    return {k: int(v) for k, v in re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, flags=re.M) if k != "total"}
+
+
+def test_partial_reruns_redo_only_what_depends_on_the_change(generated, tmp_path):
+    """Dry runs on the finished test run: a friction parameter changed by content re-plans the
+    friction estimates and what reads them, nothing of the roads, vehicles or campaign; forcing one
+    vehicle run re-plans that run and its tables and figures, no other run."""
+    friction_side = {"friction_estimate", "friction_tables", "plot_friction", "diagnose_micro",
+                     "plot_diagnosis_micro", "validate_diagnosis", "claims_scorecard", "report_tables", "all"}
+    cfg = tmp_path / "gamma.yaml"
+    cfg.write_text(yaml.safe_dump({"friction": {"estimate": {"persson_gamma": 0.9}}}))
+    plan = _planned(generated, "--configfile", str(REPO / "config" / "test.yaml"), str(cfg))
+    assert plan.get("friction_estimate", 0) >= 4, plan
+    assert set(plan) <= friction_side, set(plan) - friction_side
+    # a rubber setting reaches the rubber fit too, still nothing upstream of the friction stage
+    cfg.write_text(yaml.safe_dump({"friction": {"rubber": {"prony_branches_per_decade": 3.0}}}))
+    plan = _planned(generated, "--configfile", str(REPO / "config" / "test.yaml"), str(cfg))
+    assert "friction_rubber" in plan and set(plan) <= friction_side | {"friction_rubber"}, plan
+    run = "results/vehicle/quarter_car/1mm_5kmh_standard/series.parquet"
+    plan = _planned(generated, "--forcerun", run, "--configfile", str(REPO / "config" / "test.yaml"))
+    assert plan.get("simulate_vehicle") == 1, plan
+    assert set(plan) <= {"simulate_vehicle", "vehicle_tables", "plot_vehicle", "claims_scorecard", "report_tables",
+                         "all"}, plan
+
+
 def test_second_run_has_nothing_to_do(generated):
     proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
     assert "Nothing to be done" in proc.stdout + proc.stderr
