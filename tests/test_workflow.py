@@ -454,6 +454,40 @@ def test_partial_reruns_redo_only_what_depends_on_the_change(generated, tmp_path
                          "all"}, plan
 
 
+def test_the_fake_cluster_runs_jobs_through_the_cluster_executor(tmp_path):
+    """profiles/fakecluster: the campaign's core job goes through the cluster-generic executor (a
+    job script submitted by submit.sh, polled by status.sh) and succeeds; the whole test config
+    through it is bench/hardening_bench.py's (its tables equal the local run's)."""
+    import os
+
+    queue = tmp_path / "queue"
+    env = {**os.environ, "ROADTEX_FAKECLUSTER_DIR": str(queue)}
+    target = "results/campaign/campaign.yaml"
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "--profile", str(REPO / "profiles" / "fakecluster"), target,
+                           "--configfile", str(REPO / "config" / "test.yaml")],
+                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-4000:]
+    submitted = re.findall(r"Submitted job \d+ with external jobid '(job\w+)'", out)
+    assert len(submitted) == 1, out[-3000:]
+    assert (queue / f"{submitted[0]}.exit").read_text().strip() == "0"
+    assert "generate_campaign" in (queue / f"{submitted[0]}.out").read_text()
+    assert (tmp_path / target).is_file()
+
+
+def test_the_slurm_profile_plans_the_study(tmp_path):
+    """profiles/slurm is a valid profile for the slurm executor: a dry run plans every job with the
+    profile's resources (no cluster needed to plan)."""
+    pytest.importorskip("snakemake_executor_plugin_slurm", reason="snakemake-executor-plugin-slurm not installed")
+    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--profile", str(REPO / "profiles" / "slurm"),
+                           "--configfile", str(REPO / "config" / "test.yaml")], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=300)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-3000:]
+    assert re.search(r"^total\s+\d{2,}$", out, flags=re.M), out[-2000:]
+    assert not (tmp_path / "results").exists()
+
+
 def test_second_run_has_nothing_to_do(generated):
     proc = snakemake(generated, "-n", "--configfile", str(REPO / "config" / "test.yaml"))
     assert "Nothing to be done" in proc.stdout + proc.stderr
