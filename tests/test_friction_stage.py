@@ -794,3 +794,25 @@ def test_drag_line_must_lie_on_the_scan(tmp_path):
         check_drag_line(campaign, "paving", scan, {**line, "x_start_m": 0.016, "x_end_m": 0.084})
     with pytest.raises(InputError, match="drag_line.y_m"):
         check_drag_line(campaign, "paving", scan, {**line, "y_m": 0.015})
+
+
+def test_the_spectra_take_only_the_settings_that_shape_them():
+    """A friction-model setting (Persson's gamma, the frequency grid of the estimate) is not a
+    param of the spectra rule, so changing it does not re-run the spectra; the spectra's own
+    parameters are the same from the filtered config as from the whole one."""
+    import dataclasses
+
+    import yaml
+
+    from roadtex.friction.estimate import SPECTRA_FIELDS
+    from roadtex.friction.study import spectra_config, spectra_params
+    from tests.conftest import REPO
+
+    full = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["friction"]["estimate"]
+    kept = spectra_config(full)
+    assert "persson_gamma" not in kept and "tg_C" not in kept and "n_q" not in kept
+    assert {"drag_step_mm", "cut_fraction_of_rms", "psd_window", "lambda_min_steps"} <= set(kept)
+    geometry = {"block_length_m": 0.032, "block_width_m": 0.02, "y_m": 0.0}
+    a, b = spectra_params(full, None, geometry), spectra_params(kept, None, geometry)
+    fields = {f.name for f in dataclasses.fields(a)} & set(SPECTRA_FIELDS)
+    assert fields and all(getattr(a, f) == getattr(b, f) for f in fields)

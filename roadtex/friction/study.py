@@ -30,6 +30,7 @@ from roadtex.tables import friction_tables as ftab
 
 __all__ = [
     "ESTIMATE_RUBBER_KEYS",
+    "spectra_config",
     "TEMPERATURE_SOURCES",
     "estimate_all_models",
     "estimate_column",
@@ -228,6 +229,14 @@ ESTIMATE_RUBBER_KEYS = ("reference_temperature_C",)
 def _si_values(estimate_config: Mapping) -> dict:
     """``friction.estimate`` keys as :class:`EstimateParams` fields (mm keys to m)."""
     return {_MM_KEYS.get(k, k): (v * 1e-3 if k in _MM_KEYS else v) for k, v in estimate_config.items()}
+
+
+def spectra_config(estimate_config: Mapping) -> dict:
+    """The keys of ``friction.estimate`` that shape the window spectra (the rule's params: a change
+    of the friction model's own settings then leaves the spectra alone)."""
+    from roadtex.friction.estimate import SPECTRA_FIELDS
+
+    return {k: v for k, v in estimate_config.items() if _MM_KEYS.get(k, k) in SPECTRA_FIELDS}
 
 
 def spectra_params(estimate_config: Mapping, fill_max_gap_points, geometry: Mapping):

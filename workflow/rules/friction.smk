@@ -3,6 +3,8 @@
 # experiments per surface, one estimate per surface, displacement, speed and resolution,
 # Tables 6-9 and figures.
 
+from roadtex.friction.study import spectra_config
+
 
 rule friction_scan:
     input:
@@ -49,7 +51,8 @@ rule friction_spectra:
     benchmark:
         "results/benchmarks/friction_spectra/{surface}_{res}mm.tsv"
     params:
-        estimate=FRICTION["estimate"],
+        # only what shapes the spectra: a friction-model setting leaves them alone
+        estimate=spectra_config(FRICTION["estimate"]),
     script:
         "../../scripts/friction_spectra.py"
 
