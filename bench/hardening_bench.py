@@ -7,7 +7,7 @@ Usage (from the repository root)::
 
     .venv/bin/python bench/hardening_bench.py [out_csv]
 
-Writes ``results/tables/hardening_benchmark.csv`` (or ``out_csv``: one row per run with its wall
+Writes ``results/benchmarks/hardening_benchmark.csv`` (or ``out_csv``: one row per run with its wall
 time and the tables that differ from the first run) and prints the summary for
 docs/performance.md. tests/test_hardening_slow.py asserts the same (``pytest -m slow``).
 """
@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.workflow_runs import REPO, differences, interrupted_run, run_study, table_digests  # noqa: E402
 
 
-def main(out_csv: str = "results/tables/hardening_benchmark.csv") -> pd.DataFrame:
+def main(out_csv: str = "results/benchmarks/hardening_benchmark.csv") -> pd.DataFrame:
     rows = []
     with tempfile.TemporaryDirectory(prefix="roadtex-hardening-") as d:
         root = Path(d)
@@ -42,7 +42,8 @@ def main(out_csv: str = "results/tables/hardening_benchmark.csv") -> pd.DataFram
         info = interrupted_run(root / "killed")
         diff = differences(ref, table_digests(root / "killed"))
         rows.append({"run": f"killed after {info['killed_after_s']:.0f} s during "
-                            f"{', '.join(info['vehicle_logs_when_killed'])}; resumed",
+                            f"{', '.join(info['vehicle_logs_when_killed'])}"
+                            f"{' (outputs marked incomplete)' if info['incomplete_marked'] else ''}; resumed",
                      "wall_s": info["killed_after_s"] + info["resume_s"], "tables": len(ref),
                      "differing": " ".join(diff)})
     df = pd.DataFrame(rows)

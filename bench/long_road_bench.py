@@ -10,7 +10,7 @@ quarter-car track is that long and 0.5 m wide, at 1 mm, through the road import,
 to 5/10/15 mm, the metrics, the OpenCRG export, the figures and a quarter-car run at 5 km/h with
 the standard tyre (the half and double tyres too on the 10 m road). Each job's wall time and peak
 resident memory come from Snakemake's benchmark files. Writes
-``results/tables/long_road_benchmark.csv`` and the plot ``docs/figures/long_road_benchmark.png``
+``results/benchmarks/long_road_benchmark.csv`` and the plot ``docs/figures/long_road_benchmark.png``
 and prints the summary for docs/performance.md, with the largest peak memory of any processing
 job against the 4 GB goal.
 """
@@ -104,7 +104,7 @@ def main(argv: list[str]) -> pd.DataFrame:
             frames.append(run_length(Path(d), L, tyres))
             print(f"{L:g} m done", flush=True)
     df = pd.concat(frames, ignore_index=True)
-    out = REPO / "results" / "tables" / "long_road_benchmark.csv"
+    out = REPO / "results" / "benchmarks" / "long_road_benchmark.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(out, index=False)
     plot(df, REPO / "docs" / "figures" / "long_road_benchmark.png")

@@ -105,7 +105,10 @@ def _glob_regex(pattern: str) -> str:
             i += 1
         elif pattern[i] == "[" and "]" in pattern[i + 1:]:
             j = pattern.index("]", i + 1)
-            out.append("[" + pattern[i + 1:j].replace("\\", "\\\\") + "]")
+            body = pattern[i + 1:j]
+            # glob's [!...] is regex's [^...]; a class never matches the folder separator
+            body = "^/" + body[1:] if body.startswith("!") else body
+            out.append("[" + body.replace("\\", "\\\\") + "]")
             i = j + 1
         else:
             out.append(re.escape(pattern[i]))

@@ -239,8 +239,6 @@ def test_a_candidate_needing_shifts_beyond_the_table_is_not_evaluated():
 
 
 def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
-    import pandas as pd
-
     from roadtex.errors import InputError
     from roadtex.report.diagnosis_figures import causes_figure, micro_figure
 
@@ -287,4 +285,3 @@ def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
     with pytest.raises(ValueError, match="no held-out case"):
         micro_figure(none_held, ext, tmp_path / "none.png")
     assert not (tmp_path / "none.png").exists()
-    assert isinstance(ext, pd.DataFrame)

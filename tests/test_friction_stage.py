@@ -797,8 +797,8 @@ def test_drag_line_must_lie_on_the_scan(tmp_path):
 
 
 def test_the_spectra_take_only_the_settings_that_shape_them():
-    """A friction-model setting (Persson's gamma, the frequency grid of the estimate) is not a
-    param of the spectra rule, so changing it does not re-run the spectra; the spectra's own
+    """A friction-model setting (Persson's gamma, the glass transition, the wavenumber grid of the
+    estimate) is not a param of the spectra rule, so changing it does not re-run the spectra; the spectra's own
     parameters are the same from the filtered config as from the whole one."""
     import dataclasses
 

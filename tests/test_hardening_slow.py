@@ -28,7 +28,8 @@ def test_tables_are_byte_identical_with_one_or_two_jobs_and_on_a_second_run(refe
 def test_a_run_killed_during_the_vehicle_jobs_resumes_to_the_same_tables(reference, tmp_path):
     _, digests = reference
     info = interrupted_run(tmp_path / "killed")
-    assert info["vehicle_logs_when_killed"]
+    # the kill hit jobs mid-write: Snakemake marked their outputs incomplete, and the resume redid them
+    assert info["incomplete_marked"], info
     assert differences(digests, table_digests(tmp_path / "killed")) == []
 
 

@@ -1,5 +1,7 @@
-"""End to end: the test config through snakemake -j2, a re-run that does nothing, the same
-processing on a campaign copy without truth/, and the real OpenCRG road through every road rule."""
+"""End to end: the test config through snakemake -j2 (one run, shared by the module), its artefacts
+against the schema, the report in Chromium, a re-run that does nothing, partial re-runs, damaged
+inputs and the same processing on a campaign copy without truth/ (the workflow tests that need no
+such run are in tests/test_workflow_plans.py)."""
 
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ import yaml
 
 from roadtex.surface.crg import read_crg
 from roadtex.surface.grid import load_npz
-from tests.conftest import REAL_CRG, REPO
+from tests.conftest import REPO
 
 pytestmark = pytest.mark.workflow
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
@@ -373,7 +375,8 @@ def test_report_renders_in_headless_chromium(generated, tmp_path):
         cats = driver.execute_script("return Object.keys(categories)")
         assert sorted(cats) == ["1 Roads", "2 Measurement accuracy", "3 Vehicle", "4 Friction", "5 Diagnosis",
                                 "6 Tables"], cats
-        menu = driver.find_element(By.TAG_NAME, "nav").text if driver.find_elements(By.TAG_NAME, "nav") else body
+        # the menu is Snakemake's navbar (a dark side panel), not the description, which names them too
+        menu = driver.find_element(By.XPATH, "//div[contains(@class, 'bg-slate-900')]").text
         for c in cats:
             assert c in menu, (c, menu)
         for path in figures:
@@ -397,23 +400,6 @@ def test_report_renders_in_headless_chromium(generated, tmp_path):
             if Path(path).stem.startswith("table"):
                 assert "Table" in title, (path, title)
         driver.save_screenshot(str(tmp_path / "report.png"))
-
-
-def test_snakefmt_and_lint_are_clean(tmp_path):
-    """snakefmt --check passes and snakemake --lint finds nothing but the one lint a pip-only
-    workflow cannot meet (a conda environment or container per rule: the pinned requirements
-    are the environment here; ../shared/notes/snakemake.md)."""
-    files = [str(REPO / "Snakefile"), *map(str, sorted((REPO / "workflow" / "rules").glob("*.smk")))]
-    fmt = subprocess.run([sys.executable, "-m", "snakefmt", "--check", *files], capture_output=True, text=True)
-    assert fmt.returncode == 0, fmt.stdout + fmt.stderr
-    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "--lint", "--configfile", str(REPO / "config" / "test.yaml")],
-                          capture_output=True, text=True, cwd=tmp_path)
-    text = proc.stdout + proc.stderr
-    lints = re.findall(r"^    \* (.+?):$", text, flags=re.M)
-    assert lints, text[-3000:]  # the container lint is always there: the lint ran
-    others = [x for x in lints if x != "Specify a conda environment or container for each rule."]
-    assert not others, "\n".join(sorted(set(others)))
-    assert "Lints for snakefile" not in text, text[-3000:]
 
 
 def test_every_artefact_matches_the_declared_schema(generated):
@@ -452,40 +438,6 @@ def test_partial_reruns_redo_only_what_depends_on_the_change(generated, tmp_path
     assert plan.get("simulate_vehicle") == 1, plan
     assert set(plan) <= {"simulate_vehicle", "vehicle_tables", "plot_vehicle", "claims_scorecard", "report_tables",
                          "all"}, plan
-
-
-def test_the_fake_cluster_runs_jobs_through_the_cluster_executor(tmp_path):
-    """profiles/fakecluster: the campaign's core job goes through the cluster-generic executor (a
-    job script submitted by submit.sh, polled by status.sh) and succeeds; the whole test config
-    through it is bench/hardening_bench.py's (its tables equal the local run's)."""
-    import os
-
-    queue = tmp_path / "queue"
-    env = {**os.environ, "ROADTEX_FAKECLUSTER_DIR": str(queue)}
-    target = "results/campaign/campaign.yaml"
-    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "--profile", str(REPO / "profiles" / "fakecluster"), target,
-                           "--configfile", str(REPO / "config" / "test.yaml")],
-                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
-    out = proc.stdout + proc.stderr
-    assert proc.returncode == 0, out[-4000:]
-    submitted = re.findall(r"Submitted job \d+ with external jobid '(job\w+)'", out)
-    assert len(submitted) == 1, out[-3000:]
-    assert (queue / f"{submitted[0]}.exit").read_text().strip() == "0"
-    assert "generate_campaign" in (queue / f"{submitted[0]}.out").read_text()
-    assert (tmp_path / target).is_file()
-
-
-def test_the_slurm_profile_plans_the_study(tmp_path):
-    """profiles/slurm is a valid profile for the slurm executor: a dry run plans every job with the
-    profile's resources (no cluster needed to plan)."""
-    pytest.importorskip("snakemake_executor_plugin_slurm", reason="snakemake-executor-plugin-slurm not installed")
-    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--profile", str(REPO / "profiles" / "slurm"),
-                           "--configfile", str(REPO / "config" / "test.yaml")], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=300)
-    out = proc.stdout + proc.stderr
-    assert proc.returncode == 0, out[-3000:]
-    assert re.search(r"^total\s+\d{2,}$", out, flags=re.M), out[-2000:]
-    assert not (tmp_path / "results").exists()
 
 
 def test_second_run_has_nothing_to_do(generated):
@@ -538,76 +490,3 @@ def test_processing_never_needs_truth(generated, tmp_path):
                                       pd.read_csv(work / "results" / "tables" / f"{name}.csv"))
     # nothing the user provided is modified
     assert before == {p: p.read_bytes() for p in user.rglob("*") if p.is_file()}
-
-
-def test_profilometer_path_is_validated_against_the_scanner_noise(tmp_path):
-    # Without the stereo rig the roads enter as profilometer scans (OpenCRG).
-    cfg = tmp_path / "prof.yaml"
-    cfg.write_text(yaml.safe_dump({"campaign": {"stereo_rig": {"sections": []}},
-                                   "road": {"source": "profilometer", "resolutions_mm": [5]},
-                                   "vehicle": {"study": {"tyre_resolution_roads_mm": [1, 5]}}}))
-    # Only the road products: the vehicle stage is the same with either road source.
-    targets = [f"results/validation/road_{s}.json" for s in ("qc_track", "trailer_block")]
-    # (targets before --configfile, which takes every following argument as a config file)
-    snakemake(tmp_path, "-j2", *targets, "--configfile", str(REPO / "config" / "test.yaml"), str(cfg))
-    for section in ("qc_track", "trailer_block"):
-        v = json.loads((tmp_path / "results" / "validation" / f"road_{section}.json").read_text())
-        # the 1 mm road is the scan: its error against the truth is the scanner noise
-        assert v["rms_error_mm"] == pytest.approx(0.05, rel=0.1)
-        assert abs(v["bias_mm"]) < 0.01
-    assert not (tmp_path / "results" / "stereo").exists()
-
-
-def test_bad_user_campaign_fails_before_any_job(tmp_path):
-    user = tmp_path / "c"
-    user.mkdir()
-    (user / "campaign.yaml").write_text("schema_version: 1\ncampaign: {name: x}\nsections: {}\nmeasurements: []\n")
-    cfg = tmp_path / "user.yaml"
-    cfg.write_text(yaml.safe_dump({"campaign": {"path": str(user)}}))
-    proc = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--configfile", str(cfg)],
-                          capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode != 0
-    out = proc.stdout + proc.stderr
-    assert "invalid campaign" in out and str(user / "campaign.yaml") in out and "should be non-empty" in out
-    assert not (tmp_path / "results").exists()
-
-
-def test_real_opencrg_road_through_all_road_rules(tmp_path):
-    if not REAL_CRG.is_file():
-        pytest.skip(f"real OpenCRG road not found at {REAL_CRG} (the project's shared/ folder must sit beside the clone)")
-    cfg = yaml.safe_load((REPO / "config" / "real_belgian_block.yaml").read_text())
-    cfg["campaign"]["path"] = str(REPO / cfg["campaign"]["path"])
-    (tmp_path / "real.yaml").write_text(yaml.safe_dump(cfg))
-    snakemake(tmp_path, "-j2", "--configfile", str(tmp_path / "real.yaml"))
-    table = pd.read_csv(tmp_path / "results" / "tables" / "road_summary.csv")
-    assert list(table["dx_mm"]) == [10, 20, 30]
-    assert (table["section"] == "belgian_block").all()
-    # a real Belgian block is far rougher than a smooth road: class E or rougher
-    assert set(table["iso_class"]) <= set("EFGH")
-    assert not (tmp_path / "results" / "validation").exists()
-
-
-def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
-    """Dry runs: one repeat skips the diagnosis with a message; four repeats plan one sensitivity job per
-    perturbed term, the diagnosis, the extended run and its figure; a baseline run the study does not
-    have is refused before any job."""
-    def dry(extra):
-        cfg = tmp_path / "extra.yaml"
-        cfg.write_text(yaml.safe_dump(extra))
-        return subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--quiet", "rules", "--configfile",
-                               str(REPO / "config" / "test.yaml"), str(cfg)], capture_output=True, text=True,
-                              cwd=tmp_path)
-
-    one = dry({"campaign": {"wft": {"repeats": 1}}})
-    assert one.returncode == 0, one.stderr
-    assert "the macro diagnosis is skipped (1 measured trailer repeats" in one.stderr
-    assert "diagnose_macro" not in one.stdout
-    four = dry({"diagnosis": {"macro": {"profile_terms": 8}}})
-    assert four.returncode == 0, four.stderr
-    counts = dict(re.findall(r"^(\w+)\s+(\d+)$", four.stdout, flags=re.M))
-    # 2 tyre parameters + 1 friction probe + 8 terms on each of the 2 ramps
-    assert counts.get("diagnosis_sensitivity") == "19", four.stdout
-    assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == "1"
-    bad = dry({"diagnosis": {"macro": {"tyre_resolution": "double"}}})
-    assert bad.returncode != 0 and "no trailer run at 1 mm" in bad.stdout + bad.stderr
-    assert not (tmp_path / "results").exists()

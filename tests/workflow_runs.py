@@ -52,7 +52,8 @@ def table_digests(workdir: Path) -> dict[str, str]:
     the run summary's timing columns are left out of its digest."""
     files = sorted((workdir / "results" / "tables").glob("*")) + sorted(
         (workdir / "results" / "report" / "tables").glob("*.html"))
-    return {f.relative_to(workdir).as_posix(): _digest(f) for f in files if f.is_file()}
+    # dotfiles are a writer's temporary files (roadtex.atomic), not tables
+    return {f.relative_to(workdir).as_posix(): _digest(f) for f in files if f.is_file() and not f.name.startswith(".")}
 
 
 def differences(a: dict[str, str], b: dict[str, str]) -> list[str]:
@@ -81,11 +82,14 @@ def interrupted_run(workdir: Path, jobs: int = 2, timeout_s: float = 1800) -> di
                 break
             time.sleep(0.2)
     finally:
+        if proc.poll() is None and not killed_with:
+            os.killpg(proc.pid, signal.SIGKILL)  # timed out: leave nothing running
         proc.wait()
     if not killed_with:
         raise AssertionError("the run ended (or timed out) before any vehicle job started: nothing was interrupted")
     t_kill = time.perf_counter() - t0
-    incomplete = (workdir / ".snakemake" / "incomplete").is_dir() and any((workdir / ".snakemake" / "incomplete").iterdir())
+    marks = workdir / ".snakemake" / "incomplete"
+    incomplete = marks.is_dir() and any(marks.iterdir())
     subprocess.run([*SNAKEMAKE, "-d", str(workdir), "--unlock", "--configfile", str(TEST_CONFIG)],
                    capture_output=True, text=True, cwd=workdir, check=True)
     t_resume = run_study(workdir, jobs, "--rerun-incomplete", timeout_s=timeout_s)

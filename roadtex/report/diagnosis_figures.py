@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -13,9 +14,10 @@ from roadtex.diagnosis.vehicle_cases import vehicle_case
 
 def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tuple, comparison: Mapping,
                  path) -> Path:
-    """Three panels: held-out Eq. 22 error per channel before and after the accepted causes; the
+    """Four panels: held-out Eq. 22 error per channel before and after the accepted causes; the
     held-out residual rms per segment on the profile channel before and after; the profile channel
-    of one held-out repeat against the baseline and the re-simulated extended model."""
+    of one held-out repeat against the baseline and the re-simulated extended model; every
+    candidate's held-out gain on the profile channel round by round (:func:`verdict_panel`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -69,7 +71,8 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     ax.set_xlabel("distance along the section, m")
     ax.set_ylabel(profile)
     ax.legend(fontsize=8, loc="best")
-    verdict_panel(axes[3], report["channels"][profile]["rounds"], f"Candidates on {profile}, round by round")
+    verdict_panel(axes[3], report["channels"][profile]["rounds"], report["channels"][profile]["accepted"],
+                  f"Candidates on {profile}, round by round")
     fig.suptitle("Figure: macro diagnosis (results/diagnosis/macro.json)", fontsize=9)
     return _save(fig, path)
 
@@ -84,31 +87,37 @@ def _save(fig, path) -> Path:
     return path
 
 
-def verdict_panel(ax, rounds: Sequence[Mapping], title: str) -> None:
+def _finite(value) -> bool:
+    return value is not None and math.isfinite(value)
+
+
+def verdict_panel(ax, rounds: Sequence[Mapping], accepted: Sequence[Mapping], title: str) -> None:
     """Every candidate's held-out gain (Eq. 22 points) with two standard errors, one row per
-    candidate and round: accepted in green, the baseline re-fit (the bar a named cause must beat)
-    hatched, the rest grey. An unfitted candidate has no bar and says so."""
-    accepted_rounds = {}
-    rows = [v for v in rounds]
-    y = np.arange(len(rows))[::-1]
-    for yy, v in zip(y, rows):
-        gain = v.get("mean_gain_pct")
-        se = v.get("gain_se_pct")
-        colour = "tab:green" if v.get("passed") and not v.get("baseline") else "0.6"
-        ok = gain is not None and np.isfinite(gain)
-        if ok:
-            ax.barh(yy, gain, xerr=2 * se if se is not None and np.isfinite(se) else None, color=colour,
+    candidate and round: the one accepted in each round in green (the baseline re-fit too, when
+    mis-calibration explained the round best), the baseline re-fit (the bar a named cause must beat)
+    hatched, passing but not chosen in light green, the rest grey. An unfitted candidate has no
+    bar and says so."""
+    chosen = {(int(v["round"]), v["name"]) for v in accepted}
+    y = np.arange(len(rounds))[::-1]
+    for yy, v in zip(y, rounds):
+        gain, se = v.get("mean_gain_pct"), v.get("gain_se_pct")
+        if (int(v["round"]), v["name"]) in chosen:
+            colour = "tab:green"
+        elif v.get("passed"):
+            colour = "#b7e4b7"
+        else:
+            colour = "0.6"
+        if _finite(gain):
+            ax.barh(yy, gain, xerr=2 * se if _finite(se) else None, color=colour,
                     hatch="//" if v.get("baseline") else None, edgecolor="0.3", lw=0.4, capsize=2)
         else:
             ax.text(0, yy, " not scored", va="center", fontsize=6, color="0.4")
-        if v.get("passed") and not v.get("baseline"):
-            accepted_rounds[v["round"]] = v["name"]
-    names = [f"r{v['round']} {v['name']}" + (" (baseline re-fit)" if v.get("baseline") else "") for v in rows]
+    names = [f"r{v['round']} {v['name']}" + (" (baseline re-fit)" if v.get("baseline") else "") for v in rounds]
     ax.set_yticks(y, names, fontsize=6)
     ax.axvline(0, color="0.3", lw=0.6)
     ax.set_xlabel("held-out gain, Eq. 22 points (bar: mean, whisker: 2 standard errors)")
-    found = ", ".join(f"round {k}: {n}" for k, n in sorted(accepted_rounds.items())) or "none"
-    ax.set_title(f"{title} (passed: {found})", fontsize=9)
+    found = ", ".join(f"round {v['round']}: {v['name']}" for v in accepted) or "none"
+    ax.set_title(f"{title} (accepted: {found})", fontsize=9)
     ax.grid(axis="x", alpha=0.3)
 
 
@@ -121,13 +130,14 @@ def micro_figure(report: Mapping, extended: pd.DataFrame, path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cases = [c for c in report["cases"] if not c["training"]]
+    cases = [c for c in report["cases"] if not c["training"]
+             and _finite(c["error_before_pct"]) and _finite(c["error_after_pct"])]
     if not cases:
-        raise ValueError("the micro diagnosis report has no held-out case to show")
+        raise ValueError("the micro diagnosis report has no held-out case with finite errors to show")
     fig, axes = plt.subplots(3, 1, figsize=(9, 12.5), constrained_layout=True,
                              gridspec_kw={"height_ratios": [1.3, 1, 1]})
     names = ", ".join(v["name"] for v in report["accepted"]) or "none"
-    verdict_panel(axes[0], report["rounds"], "Candidates on the friction coefficient, round by round")
+    verdict_panel(axes[0], report["rounds"], report["accepted"], "Candidates on the friction coefficient, round by round")
 
     ax = axes[1]
     cases = sorted(cases, key=lambda c: (c["surface"], c["displacement_mm"], c["speed_m_min"]))
@@ -193,8 +203,9 @@ def causes_figure(causes: Sequence[tuple[str, Mapping]], path, title: str) -> Pa
         ax.set_axis_off()
     for ax, (label, v) in zip(axes[:, 0], causes):
         ev = v.get("evidence") or {}
-        head = f"{label + ': ' if label else ''}round {v['round']} {v['name']}: held-out gain " \
-               f"{v['mean_gain_pct']:.3g} +- {v['gain_se_pct']:.2g} points"
+        gain = f"{v['mean_gain_pct']:.3g}" if _finite(v.get("mean_gain_pct")) else "n/a"
+        se = f"{v['gain_se_pct']:.2g}" if _finite(v.get("gain_se_pct")) else "n/a"
+        head = f"{label + ': ' if label else ''}round {v['round']} {v['name']}: held-out gain {gain} +- {se} points"
         if not ev:
             ax.text(0.5, 0.5, "no held-out evidence recorded", ha="center", va="center", fontsize=8)
             ax.set_title(head, fontsize=9)
@@ -214,7 +225,8 @@ def causes_figure(causes: Sequence[tuple[str, Mapping]], path, title: str) -> Pa
         ax.plot(xs, resid - expl, color="tab:blue", lw=0.6, alpha=0.7, label="residual after")
         ax.axhline(0, color="0.3", lw=0.5)
         ax.set_xlabel(unit)
-        ax.set_title(head + f"; case {ev['case']}: {ev['error_before_pct']:.2f} -> {ev['error_after_pct']:.2f} %"
+        eb, ea = (f"{ev[k]:.2f}" if _finite(ev.get(k)) else "n/a" for k in ("error_before_pct", "error_after_pct"))
+        ax.set_title(head + f"; case {ev['case']}: {eb} -> {ea} %"
                      + ("" if not v.get("region") else f" (shaded: {v['region']})"), fontsize=8)
         if v.get("signature"):
             ax.text(0.01, 0.02, textwrap.fill("signature: " + v["signature"], 130), transform=ax.transAxes,

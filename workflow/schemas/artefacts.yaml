@@ -11,6 +11,8 @@ ignore:
   # the generated campaign: its manifest and readers validate it (roadtex/campaign)
   - results/campaign/**
   - results/report.html
+  # benchmark outputs (bench/*.py), not the workflow's
+  - results/tables/*_benchmark.csv
 
 units:
   suffixes: [_mm, _m, _N, _N_m, _pct, _kmh, _m_min, _m_s, _s, _Hz, _rad, _deg, _C, _K, _Pa, _m2, _m3,
@@ -448,7 +450,8 @@ artefacts:
       accepted: {type: bool}
       passed: {type: bool}
       round: {finite: true, min: 0}
-      heldout_before_pct: {finite: true, min: 0}
+      # NaN for a candidate that could not be fitted (its reason says why)
+      heldout_before_pct: {min: 0}
       reason: {type: text}
   - path: results/tables/diagnosis_micro.csv
     kind: csv
