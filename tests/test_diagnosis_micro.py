@@ -285,3 +285,25 @@ def test_the_report_and_extended_estimates_read_back_and_draw(tmp_path):
     with pytest.raises(ValueError, match="no held-out case"):
         micro_figure(none_held, ext, tmp_path / "none.png")
     assert not (tmp_path / "none.png").exists()
+
+
+def test_the_candidates_panel_marks_the_accepted_candidate_not_every_passing_one():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from roadtex.report.diagnosis_figures import verdict_panel
+
+    rounds = [dict(round=0, name="baseline_refit", baseline=True, passed=True, mean_gain_pct=1.0, gain_se_pct=0.1),
+              dict(round=0, name="adhesion", baseline=False, passed=True, mean_gain_pct=2.0, gain_se_pct=0.2),
+              dict(round=0, name="fine_texture", baseline=False, passed=True, mean_gain_pct=1.5, gain_se_pct=0.2),
+              dict(round=0, name="rubber_warmup", baseline=False, passed=False, mean_gain_pct=None, gain_se_pct=None)]
+    fig, ax = plt.subplots()
+    verdict_panel(ax, rounds, [rounds[1]], "t")
+    assert "accepted: round 0: adhesion" in ax.get_title() and "fine_texture" not in ax.get_title()
+    colours = [tuple(round(c, 3) for c in p.get_facecolor()[:3]) for p in ax.patches]
+    green = tuple(round(c, 3) for c in matplotlib.colors.to_rgb("tab:green"))
+    assert colours.count(green) == 1  # only the accepted bar; the other passing one is lighter
+    assert any("not scored" in t.get_text() for t in ax.texts)
+    plt.close(fig)
