@@ -434,3 +434,13 @@ def test_json_round_trip_and_malformed_fields(real_calib, tmp_path):
     (tmp_path / "nojson.json").write_text("{not json")
     with pytest.raises(InputError, match="not valid JSON"):
         StereoCalibration.from_json(tmp_path / "nojson.json")
+
+
+def test_opencv_runs_on_one_thread_for_deterministic_calibration():
+    """roadtex.stereo pins OpenCV to one thread: its threaded reductions made the calibration
+    depend on the machine's load (-j1 and -j2 differed in the 12th digit)."""
+    import cv2
+
+    import roadtex.stereo  # noqa: F401
+
+    assert cv2.getNumThreads() == 1

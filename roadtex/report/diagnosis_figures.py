@@ -144,8 +144,9 @@ def micro_figure(report: Mapping, extended: pd.DataFrame, path) -> Path:
     pos = np.arange(len(cases))
     ax.bar(pos - 0.2, [c["error_before_pct"] for c in cases], 0.4, label="baseline estimate")
     ax.bar(pos + 0.2, [c["error_after_pct"] for c in cases], 0.4, label=f"extended ({names})")
-    ax.set_xticks(pos, [f"{c['surface']}\n{c['displacement_mm']:g} mm\n{c['speed_m_min']:g} m/min" for c in cases],
-                  fontsize=6)
+    # one line per case, upright: thirty drag runs side by side stay readable
+    ax.set_xticks(pos, [f"{c['surface']} {c['displacement_mm']:g} mm {c['speed_m_min']:g} m/min" for c in cases],
+                  fontsize=6, rotation=90)
     ax.set_ylabel("held-out Eq. 22 error, %")
     ax.set_title(f"Held-out cases: {report['error_before_pct']:.1f} % before, "
                  f"{report['error_after_pct']:.1f} % after (means)", fontsize=9)
@@ -225,6 +226,7 @@ def causes_figure(causes: Sequence[tuple[str, Mapping]], path, title: str) -> Pa
         ax.plot(xs, resid - expl, color="tab:blue", lw=0.6, alpha=0.7, label="residual after")
         ax.axhline(0, color="0.3", lw=0.5)
         ax.set_xlabel(unit)
+        ax.set_ylabel(f"residual of {label}" if label else "friction coefficient residual", fontsize=8)
         eb, ea = (f"{ev[k]:.2f}" if _finite(ev.get(k)) else "n/a" for k in ("error_before_pct", "error_after_pct"))
         ax.set_title(head + f"; case {ev['case']}: {eb} -> {ea} %"
                      + ("" if not v.get("region") else f" (shaded: {v['region']})"), fontsize=8)
