@@ -375,8 +375,8 @@ def test_report_renders_in_headless_chromium(generated, tmp_path):
         cats = driver.execute_script("return Object.keys(categories)")
         assert sorted(cats) == ["1 Roads", "2 Measurement accuracy", "3 Vehicle", "4 Friction", "5 Diagnosis",
                                 "6 Tables"], cats
-        # the menu is Snakemake's navbar (a dark side panel), not the description, which names them too
-        menu = driver.find_element(By.XPATH, "//div[contains(@class, 'bg-slate-900')]").text
+        # the menu is Snakemake's navbar (its <nav>), not the description, which names them too
+        menu = driver.find_element(By.TAG_NAME, "nav").text
         for c in cats:
             assert c in menu, (c, menu)
         for path in figures:
