@@ -25,8 +25,10 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tests.workflow_runs import REPO, SNAKEMAKE  # noqa: E402
+
 GOAL_MB = 4096
 TYRE_LENGTH_M = 10.0
 

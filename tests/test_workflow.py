@@ -10,7 +10,6 @@ import math
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +20,9 @@ import yaml
 from roadtex.surface.crg import read_crg
 from roadtex.surface.grid import load_npz
 from tests.conftest import REPO
+from tests.workflow_runs import SNAKEMAKE, planned_jobs
 
 pytestmark = pytest.mark.workflow
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
 
 
 def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
@@ -414,8 +413,7 @@ def test_every_artefact_matches_the_declared_schema(generated):
 
 def _planned(workdir: Path, *args: str) -> dict[str, int]:
     """Jobs per rule a dry run plans (the job-stats table of ``-n --quiet rules``)."""
-    proc = snakemake(workdir, "-n", "--quiet", "rules", *args)
-    return {k: int(v) for k, v in re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, flags=re.M) if k != "total"}
+    return planned_jobs(snakemake(workdir, "-n", "--quiet", "rules", *args).stdout)
 
 
 def test_partial_reruns_redo_only_what_depends_on_the_change(generated, tmp_path):

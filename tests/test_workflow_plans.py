@@ -15,7 +15,8 @@ import pytest
 import yaml
 
 from tests.conftest import REAL_CRG, REPO
-from tests.test_workflow import SNAKEMAKE, snakemake
+from tests.test_workflow import snakemake
+from tests.workflow_runs import SNAKEMAKE, planned_jobs
 
 pytestmark = pytest.mark.workflow
 
@@ -135,10 +136,10 @@ def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
     assert "diagnose_macro" not in one.stdout
     four = dry({"diagnosis": {"macro": {"profile_terms": 8}}})
     assert four.returncode == 0, four.stderr
-    counts = dict(re.findall(r"^(\w+)\s+(\d+)$", four.stdout, flags=re.M))
+    counts = planned_jobs(four.stdout)
     # 2 tyre parameters + 1 friction probe + 8 terms on each of the 2 ramps
-    assert counts.get("diagnosis_sensitivity") == "19", four.stdout
-    assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == "1"
+    assert counts.get("diagnosis_sensitivity") == 19, four.stdout
+    assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == 1
     bad = dry({"diagnosis": {"macro": {"tyre_resolution": "double"}}})
     assert bad.returncode != 0 and "no trailer run at 1 mm" in bad.stdout + bad.stderr
     assert not (tmp_path / "results").exists()

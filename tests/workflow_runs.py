@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import io
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -15,7 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-REPO = Path(__file__).resolve().parents[1]
+from tests.conftest import REPO
+
 TEST_CONFIG = REPO / "config" / "test.yaml"
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
 
@@ -54,6 +56,11 @@ def table_digests(workdir: Path) -> dict[str, str]:
         (workdir / "results" / "report" / "tables").glob("*.html"))
     # dotfiles are a writer's temporary files (roadtex.atomic), not tables
     return {f.relative_to(workdir).as_posix(): _digest(f) for f in files if f.is_file() and not f.name.startswith(".")}
+
+
+def planned_jobs(dry_run_stdout: str) -> dict[str, int]:
+    """Jobs per rule of a dry run's job-stats table (``snakemake -n --quiet rules``)."""
+    return {k: int(v) for k, v in re.findall(r"^(\w+)\s+(\d+)$", dry_run_stdout, flags=re.M) if k != "total"}
 
 
 def differences(a: dict[str, str], b: dict[str, str]) -> list[str]:
