@@ -143,6 +143,7 @@ road:
     window: hann
     iso_band_cpm: [0.011, 2.83]
     radial_bins: 60
+    radial_tile_length_m: 10.0
   iri:
     speed_kmh: 80.0
     max_gap_mm: 20

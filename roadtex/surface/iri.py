@@ -76,6 +76,8 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from roadtex.surface.chunks import column_blocks
+
 __all__ = [
     "GOLDEN_CAR",
     "GoldenCar",
@@ -619,8 +621,9 @@ def iri_lanes(
         for j in range(z.shape[1]):
             filled[:, j] = _fill_short_gaps(z[:, j], max_gap_samples)
     _check_length(z.shape[0], dx, base)
-    valid = ~np.isnan(filled).any(axis=0)
+    valid = np.flatnonzero(~np.isnan(filled).any(axis=0))
     out = np.full(z.shape[1], np.nan)
-    if valid.any():
-        out[valid] = _simulate(filled[:, valid], dx, speed, base, init, averaging)
+    for block in column_blocks(z.shape[0], valid.size):
+        cols = valid[block]
+        out[cols] = _simulate(filled[:, cols], dx, speed, base, init, averaging)
     return out

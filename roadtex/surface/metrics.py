@@ -7,6 +7,7 @@ import pandas as pd
 
 from roadtex.surface import iri as iri_mod
 from roadtex.surface import iso8608
+from roadtex.surface.chunks import column_blocks
 from roadtex.surface.grid import RoadGrid
 from roadtex.surface.holes import fill_holes
 from roadtex.surface.psd import area_psd_radial, profile_psd
@@ -14,10 +15,33 @@ from roadtex.surface.psd import area_psd_radial, profile_psd
 
 def detrended_rms(z: np.ndarray, dx: float, dy: float) -> float:
     """Rms height about the least-squares plane of the valid nodes, in metres."""
-    ix, iy = np.nonzero(np.isfinite(z))
-    a = np.column_stack([np.ones(ix.size), ix * dx, iy * dy])
-    coef, *_ = np.linalg.lstsq(a, z[ix, iy], rcond=None)
-    return float(np.sqrt(np.mean((z[ix, iy] - a @ coef) ** 2)))
+    nx, ny = z.shape
+    # Normal equations summed over blocks of rows, in centred coordinates (which keep them
+    # well conditioned): a least-squares solve on the whole design matrix of a 100 m road
+    # at 1 mm would hold 5e7 x 3 floats and their index arrays, about 2 GB.
+    xc, yc = 0.5 * (nx - 1) * dx, 0.5 * (ny - 1) * dy
+    y = np.arange(ny) * dy - yc
+    ata = np.zeros((3, 3))
+    atb = np.zeros(3)
+    rows = column_blocks(ny, nx)
+    for block in rows:
+        zb = z[block]
+        ok = np.isfinite(zb)
+        ix, iy = np.nonzero(ok)
+        a = np.column_stack([np.ones(ix.size), (ix + block.start) * dx - xc, y[iy]])
+        ata += a.T @ a
+        atb += a.T @ zb[ok]
+    # lstsq, not solve: a one-lane grid has no lateral slope to fit.
+    coef = np.linalg.lstsq(ata, atb, rcond=None)[0]
+    sq, n = 0.0, 0
+    for block in rows:
+        zb = z[block]
+        ok = np.isfinite(zb)
+        ix, iy = np.nonzero(ok)
+        r = zb[ok] - (coef[0] + coef[1] * ((ix + block.start) * dx - xc) + coef[2] * y[iy])
+        sq += float(r @ r)
+        n += r.size
+    return float(np.sqrt(sq / n))
 
 
 def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
@@ -28,7 +52,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
     grid : RoadGrid
     psd_cfg : dict
         ``segment_length_m`` (None = whole profile), ``window``,
-        ``iso_band_cpm``, ``radial_bins``.
+        ``iso_band_cpm``, ``radial_bins``, ``radial_tile_length_m`` (None = whole grid).
     iri_cfg : dict
         ``speed_kmh``, ``max_gap_mm``.
 
@@ -67,7 +91,8 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
                "band_cpm": (None, None), "n_points": 0}
         iso_note = str(exc)
     q, c, info2 = area_psd_radial(z_filled, grid.dx, grid.dy, window=psd_cfg["window"],
-                                  nbins=psd_cfg["radial_bins"], spacing="log")
+                                  nbins=psd_cfg["radial_bins"], spacing="log",
+                                  tile_length=psd_cfg.get("radial_tile_length_m"))
     lanes = iri_mod.iri_lanes(grid.z, grid.dx, max_gap_m=iri_cfg["max_gap_mm"] * 1e-3,
                               speed_kmh=iri_cfg["speed_kmh"])
     iri_filled = False
@@ -108,6 +133,8 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         "iri_on_filled_grid": iri_filled,
         "iri_short_profile": bool(grid.length < iri_mod.GOLDEN_CAR.init_length_m),
         "h_rms_2d_mm": float(np.sqrt(info2["h_rms2_m2"]) * 1e3),
+        "psd2d_tiles": info2["tiles"],
+        "psd2d_tile_length_m": info2["tile_nx"] * grid.dx,
         "psd2d_filled_fraction": n_filled / grid.z.size,
     }
     return (pd.DataFrame({"n_cpm": n, "gd_m3": g}), pd.DataFrame({"q_radpm": q, "c_m4": c}), metrics)

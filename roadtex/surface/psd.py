@@ -47,6 +47,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from roadtex.surface import chunks
+
 
 def _signal():
     # Imported on first use: scipy.signal takes about a second to import, which every
@@ -259,62 +261,73 @@ def profile_psd(
             f"(best lane: {valid_fraction.max():.1%})"
         )
 
-    segments = []
+    win = _window_name(window)
+    if detrend is None:
+        detrend = False
+    w = _signal().get_window(win, nperseg)
+    w_power = np.sum(w**2)
+    # Segment spectra are summed block by block of lanes (chunks.CHUNK_CELLS cells of
+    # segments at a time), so a long road never holds all its segments at once.
+    lanes_per_block = max(1, chunks.CHUNK_CELLS // max(nperseg * starts.size, 1))
+    kept = np.flatnonzero(keep)
+    pxx_sum = None
+    n_cpm = None
+    var_sum = 0.0
+    windowed_sum = 0.0
+    n_segments = 0
     samples_filled = 0
     rejected = 0
     lanes_used = 0
-    for j in np.flatnonzero(keep):
-        lane, filled = _fill_short_gaps(lanes[:, j], max_gap_samples)
-        samples_filled += filled
-        lane_segments = [lane[s : s + nperseg] for s in starts]
-        good = [seg for seg in lane_segments if np.isfinite(seg).all()]
-        rejected += len(lane_segments) - len(good)
-        if good:
-            lanes_used += 1
-            segments.extend(good)
-    if not segments:
+    for b in range(0, kept.size, lanes_per_block):
+        segments = []
+        for j in kept[b : b + lanes_per_block]:
+            lane, filled = _fill_short_gaps(lanes[:, j], max_gap_samples)
+            samples_filled += filled
+            lane_segments = [lane[s : s + nperseg] for s in starts]
+            good = [seg for seg in lane_segments if np.isfinite(seg).all()]
+            rejected += len(lane_segments) - len(good)
+            if good:
+                lanes_used += 1
+                segments.extend(good)
+        if not segments:
+            continue
+        seg = np.vstack(segments)
+        # One welch call per segment row (noverlap=0, nperseg = row length) gives
+        # the properly scaled one-sided density of each segment; averaging rows
+        # ourselves lets us skip NaN segments, which welch cannot do.
+        n_cpm, pxx = _signal().welch(
+            seg,
+            fs=1.0 / dx,
+            window=win,
+            nperseg=nperseg,
+            noverlap=0,
+            detrend=detrend,
+            scaling="density",
+            return_onesided=True,
+            axis=-1,
+        )
+        pxx_sum = pxx.sum(axis=0) if pxx_sum is None else pxx_sum + pxx.sum(axis=0)
+        seg_d = seg if detrend is False else _signal().detrend(seg, axis=-1, type=detrend)
+        windowed_sum += float(np.sum(np.sum((seg_d * w) ** 2, axis=-1) / w_power))
+        var_sum += float(np.sum(np.var(seg_d, axis=-1)))
+        n_segments += seg.shape[0]
+    if not n_segments:
         raise ValueError(
             "profile_psd: every segment still contains NaN after bridging gaps of "
             f"<= {max_gap_samples} samples; use shorter segments or fill the data"
         )
-
-    seg = np.vstack(segments)
-    win = _window_name(window)
-    if detrend is None:
-        detrend = False
-    # One welch call per segment row (noverlap=0, nperseg = row length) gives
-    # the properly scaled one-sided density of each segment; averaging rows
-    # ourselves lets us skip NaN segments, which welch cannot do.
-    n_cpm, pxx = _signal().welch(
-        seg,
-        fs=1.0 / dx,
-        window=win,
-        nperseg=nperseg,
-        noverlap=0,
-        detrend=detrend,
-        scaling="density",
-        return_onesided=True,
-        axis=-1,
-    )
-    G = pxx.mean(axis=0)
-
-    if detrend is False:
-        seg_d = seg
-    else:
-        seg_d = _signal().detrend(seg, axis=-1, type=detrend)
-    w = _signal().get_window(win, nperseg)
-    windowed_var = np.mean(np.sum((seg_d * w) ** 2, axis=-1) / np.sum(w**2))
+    G = pxx_sum / n_segments
 
     info = {
         "lanes_total": int(n_lanes),
         "lanes_used": int(lanes_used),
-        "segments_used": int(seg.shape[0]),
+        "segments_used": int(n_segments),
         "segments_rejected": int(rejected),
         "samples_filled": int(samples_filled),
         "nperseg": int(nperseg),
         "dn_cpm": 1.0 / (nperseg * dx),
-        "segment_variance_m2": float(np.mean(np.var(seg_d, axis=-1))),
-        "windowed_variance_m2": float(windowed_var),
+        "segment_variance_m2": var_sum / n_segments,
+        "windowed_variance_m2": windowed_sum / n_segments,
     }
     return n_cpm[1:], G[1:], info
 
@@ -342,6 +355,33 @@ def _remove_plane(z: np.ndarray, valid: np.ndarray, dx: float, dy: float, detren
     return z - (coef[0] + coef[1] * X + coef[2] * Y)
 
 
+def _radial_edges(dqx: float, dqy: float, q_max: float, nbins, spacing: str, q_edges) -> np.ndarray:
+    """Radial bin edges in rad/m: explicit ``q_edges``, or ``nbins`` rings of the given spacing."""
+    if q_edges is None:
+        dq = min(dqx, dqy)
+        if spacing == "linear":
+            # Rings centred on multiples of dq; edges at half-integers never
+            # coincide with a pixel radius on a square grid.
+            if nbins is None:
+                width = dq
+                n_rings = int(np.floor(q_max / dq))
+            else:
+                n_rings = int(nbins)
+                width = q_max / n_rings
+            q_edges = width * (np.arange(n_rings + 1) + 0.5)
+        elif spacing == "log":
+            decades = np.log10(q_max / dq)
+            count = int(np.ceil(decades * DEFAULT_LOG_BINS_PER_DECADE)) if nbins is None else int(nbins)
+            # Start half a grid step below the fundamental so it is included.
+            q_edges = np.geomspace(0.5 * dq, q_max, count + 1)
+        else:
+            raise ValueError(f"spacing must be 'linear' or 'log', got {spacing!r}")
+    q_edges = np.asarray(q_edges, dtype=float)
+    if q_edges.ndim != 1 or q_edges.size < 2 or np.any(np.diff(q_edges) <= 0):
+        raise ValueError("q_edges must be an increasing 1-D array with at least two entries")
+    return q_edges
+
+
 def area_psd_radial(
     z,
     dx: float,
@@ -352,6 +392,7 @@ def area_psd_radial(
     q_edges=None,
     detrend="plane",
     max_missing_fraction: float = DEFAULT_MAX_MISSING_FRACTION,
+    tile_length: float | None = None,
 ):
     """Isotropic 2-D PSD ``C(q)`` of a height map in Persson's convention.
 
@@ -378,7 +419,13 @@ def area_psd_radial(
     detrend : {"plane", "mean", None}, optional
         Trend fitted to the valid pixels and removed first. Default ``"plane"``.
     max_missing_fraction : float, optional
-        Raise if more than this fraction of pixels is NaN. Default 0.1.
+        Raise if more than this fraction of pixels is NaN (of the whole map and
+        of every tile). Default 0.1.
+    tile_length : float, optional
+        Length in m along axis 0 of the tiles whose spectra are averaged (a 2-D
+        Welch estimate without overlap beyond what covering the map needs).
+        ``None`` (default), or a length not shorter than the map, takes the
+        whole map as one tile. See Notes.
 
     Returns
     -------
@@ -391,7 +438,11 @@ def area_psd_radial(
         ``h_rms2_m2`` (variance of the detrended valid heights),
         ``pixel_sum_m2`` (``sum(C_map) dqx dqy`` over the whole FFT grid),
         ``q_edges_radpm``, ``counts`` (pixels per returned bin),
-        ``q_max_radpm``, ``missing_fraction``, ``dq_radpm`` = (dqx, dqy).
+        ``q_max_radpm``, ``missing_fraction``, ``dq_radpm`` = (dqx, dqy),
+        ``tiles`` and ``tile_nx`` (pixels per tile along axis 0). With several
+        tiles ``h_rms2_m2`` and ``pixel_sum_m2`` are means over the tiles
+        (weighted by their valid pixels for the first) and ``counts`` are
+        per tile.
 
     Notes
     -----
@@ -421,6 +472,15 @@ def area_psd_radial(
     high-``q`` tail (2 % scattered dropouts raise the top octave of a
     ``q^-3`` surface by roughly 40 %), so interpolate those before calling
     this function.
+
+    **Tiles.** A long road's map (1e5 x 501 pixels for 100 m at 1 mm) needs
+    several full-size float64 and complex temporaries; ``tile_length`` bounds
+    them by the tile. Each tile is detrended and windowed on its own, which is
+    also what a Welch estimate does; the tiles are equally long and start at
+    evenly spaced positions so that they cover the map with the least overlap.
+    The tile's fundamental ``2 pi / tile_length`` replaces the map's along
+    axis 0; on a road narrower than the tile the radial average below
+    ``2 pi / width`` holds only the ``qy = 0`` line anyway.
     """
     arr = np.asarray(z, dtype=float)
     if arr.ndim != 2:
@@ -440,67 +500,74 @@ def area_psd_radial(
             f"{max_missing_fraction:.1%}; filling that many holes with a plane would distort the spectrum"
         )
 
-    resid = _remove_plane(arr, valid, dx, dy, detrend)
-    resid = np.where(valid, resid, 0.0)
-    h_rms2 = float(np.mean(resid[valid] ** 2))
+    if tile_length is None or tile_length >= nx * dx:
+        tile_nx = nx
+    else:
+        if not tile_length > 0:
+            raise ValueError(f"tile_length must be positive, got {tile_length}")
+        tile_nx = int(round(tile_length / dx))
+        if tile_nx < MIN_SEGMENT_SAMPLES:
+            raise ValueError(f"tiles of {tile_nx} pixels are too short (need >= {MIN_SEGMENT_SAMPLES})")
+    n_tiles = int(np.ceil(nx / tile_nx))
+    starts = np.round(np.linspace(0, nx - tile_nx, n_tiles)).astype(int)
+
+    dqx = _TWO_PI / (tile_nx * dx)
+    dqy = _TWO_PI / (ny * dy)
+    q_max = np.pi * min(1.0 / dx, 1.0 / dy)
+    q_edges = _radial_edges(dqx, dqy, q_max, nbins, spacing, q_edges)
+    nb = q_edges.size - 1
 
     win = _window_name(window)
-    w2d = np.outer(_signal().get_window(win, nx), _signal().get_window(win, ny))
-    taper = w2d * valid
-    power_corr = np.mean(taper**2)
-
-    F = np.fft.fft2(resid * taper)
-    C_map = dx * dy * np.abs(F) ** 2 / (nx * ny * power_corr * _TWO_PI**2)
-
-    dqx = _TWO_PI / (nx * dx)
-    dqy = _TWO_PI / (ny * dy)
-    qx = _TWO_PI * np.fft.fftfreq(nx, dx)
+    w2d = np.outer(_signal().get_window(win, tile_nx), _signal().get_window(win, ny))
+    qx = _TWO_PI * np.fft.fftfreq(tile_nx, dx)
     qy = _TWO_PI * np.fft.fftfreq(ny, dy)
-    qabs = np.hypot(qx[:, None], qy[None, :])
-    q_max = np.pi * min(1.0 / dx, 1.0 / dy)
-
-    if q_edges is None:
-        dq = min(dqx, dqy)
-        if spacing == "linear":
-            # Rings centred on multiples of dq; edges at half-integers never
-            # coincide with a pixel radius on a square grid.
-            if nbins is None:
-                width = dq
-                n_rings = int(np.floor(q_max / dq))
-            else:
-                n_rings = int(nbins)
-                width = q_max / n_rings
-            q_edges = width * (np.arange(n_rings + 1) + 0.5)
-        elif spacing == "log":
-            decades = np.log10(q_max / dq)
-            count = int(np.ceil(decades * DEFAULT_LOG_BINS_PER_DECADE)) if nbins is None else int(nbins)
-            # Start half a grid step below the fundamental so it is included.
-            q_edges = np.geomspace(0.5 * dq, q_max, count + 1)
-        else:
-            raise ValueError(f"spacing must be 'linear' or 'log', got {spacing!r}")
-    q_edges = np.asarray(q_edges, dtype=float)
-    if q_edges.ndim != 1 or q_edges.size < 2 or np.any(np.diff(q_edges) <= 0):
-        raise ValueError("q_edges must be an increasing 1-D array with at least two entries")
-
-    flat_q = qabs.ravel()
-    flat_C = C_map.ravel()
+    flat_q = np.hypot(qx[:, None], qy[None, :]).ravel()
     sel = (flat_q > q_edges[0]) & (flat_q <= q_edges[-1]) & (flat_q > 0)
     idx = np.searchsorted(q_edges, flat_q[sel], side="left") - 1
-    nb = q_edges.size - 1
     counts = np.bincount(idx, minlength=nb)
-    sum_C = np.bincount(idx, weights=flat_C[sel], minlength=nb)
     sum_q = np.bincount(idx, weights=flat_q[sel], minlength=nb)
+
+    sum_C = np.zeros(nb)
+    pixel_sum = 0.0
+    sq_sum = 0.0
+    n_valid = 0
+    for s0 in starts:
+        tile = arr[s0 : s0 + tile_nx]
+        tile_valid = valid[s0 : s0 + tile_nx]
+        if n_tiles > 1:
+            tile_missing = 1.0 - tile_valid.mean()
+            if tile_missing > max_missing_fraction:
+                raise ValueError(
+                    f"area_psd_radial: {tile_missing:.1%} of the pixels of the tile at rows "
+                    f"{s0}..{s0 + tile_nx - 1} are NaN, more than max_missing_fraction="
+                    f"{max_missing_fraction:.1%}; fill the holes or use longer tiles"
+                )
+        resid = _remove_plane(tile, tile_valid, dx, dy, detrend)
+        resid = np.where(tile_valid, resid, 0.0)
+        sq_sum += float(np.sum(resid[tile_valid] ** 2))
+        n_valid += int(tile_valid.sum())
+        taper = w2d * tile_valid
+        power_corr = np.mean(taper**2)
+        F = np.fft.fft2(resid * taper)
+        C_map = dx * dy * np.abs(F) ** 2 / (tile_nx * ny * power_corr * _TWO_PI**2)
+        del F
+        pixel_sum += float(C_map.sum() * dqx * dqy)
+        sum_C += np.bincount(idx, weights=C_map.ravel()[sel], minlength=nb)
+    sum_C /= n_tiles
+
     nonempty = counts > 0
     q_out = sum_q[nonempty] / counts[nonempty]
     C_out = sum_C[nonempty] / counts[nonempty]
 
     info = {
-        "h_rms2_m2": h_rms2,
-        "pixel_sum_m2": float(C_map.sum() * dqx * dqy),
+        "h_rms2_m2": sq_sum / n_valid,
+        "pixel_sum_m2": pixel_sum / n_tiles,
         "q_edges_radpm": q_edges,
         "counts": counts[nonempty],
         "q_max_radpm": float(q_max),
         "missing_fraction": float(missing),
         "dq_radpm": (dqx, dqy),
+        "tiles": n_tiles,
+        "tile_nx": tile_nx,
     }
     return q_out, C_out, info

@@ -36,8 +36,10 @@ artefacts:
   - path: results/road/*/metrics_*mm.json
     kind: json
     keys: [section, dx_mm, dy_mm, nx, ny, rms_height_mm, gd0_m3, iso_class, waviness, iri_mean_m_per_km,
-           missing_fraction, modelled_fraction, length_m, subsample_method, source]
+           missing_fraction, modelled_fraction, length_m, subsample_method, source, psd2d_tiles,
+           psd2d_tile_length_m]
     values:
+      psd2d_tiles: {min: 1, max: 100000}
       dx_mm: {min: 0.01, max: 100}
       rms_height_mm: {min: 0, max: 200}
       missing_fraction: {min: 0, max: 1}

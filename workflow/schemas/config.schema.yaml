@@ -433,6 +433,7 @@ properties:
             default: [0.011, 2.83]
             description: ISO 8608 fitting band in cycles/m, clipped to the frequencies the road resolves.
           radial_bins: {type: integer, minimum: 5, default: 60, description: Log-spaced bins of the radially averaged 2-D PSD.}
+          radial_tile_length_m: {type: [number, "null"], exclusiveMinimum: 0, default: 10.0, description: Length of the along-track tiles whose 2-D spectra are averaged for the radial PSD (null = the whole grid in one transform; a 100 m road at 1 mm then needs several GB).}
       iri:
         type: object
         description: International Roughness Index (ASTM E1926 golden car) per lane.
