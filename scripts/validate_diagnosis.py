@@ -9,8 +9,8 @@ from roadtex.tables.markdown import write_table
 from roadtex.validation.diagnosis import score_diagnosis
 
 TITLE = "Diagnosis against the measured world's hidden effects (generated campaign only)"
-NOTE = ("One row per hidden effect of truth/effects.yaml (found, missed, not diagnosed, no candidate) and per "
-        "named cause with nothing hidden behind it (false claim; re-fit: the baseline's mis-calibration; "
+NOTE = ("One row per hidden effect of truth/effects.yaml (found, missed, not observable, not diagnosed, "
+        "no candidate) and per named cause with nothing hidden behind it (false claim; re-fit: the baseline's mis-calibration; "
         "inherent: a difference the virtual world always has). true_value and found_value are the effect's "
         "main parameter as configured and as fitted (ramp profile: the fitted rms also holds the ramp model's "
         "own error). The diagnosis itself never reads truth.")

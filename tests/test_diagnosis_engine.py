@@ -229,3 +229,31 @@ def test_scale_standard_error_holds_for_a_correlated_residual():
     se = np.array([f[1] for f in fits])
     assert g.mean() == pytest.approx(1.05, abs=3 * g.std() / math.sqrt(g.size))
     assert np.median(se) == pytest.approx(g.std(), rel=0.2)
+
+
+# ---------------------------------------------------------------------------
+# observability: what a cause could change at the edges of its credible range
+# ---------------------------------------------------------------------------
+
+
+class _Named(LinearisedRefit):
+    def __init__(self, name, parameter, bounds=None):
+        super().__init__([parameter], None if bounds is None else {parameter: bounds})
+        self.name = name
+
+
+def test_a_cause_the_runs_cannot_show_is_reported_not_observable():
+    cases = make_cases(lambda p, dt: p)
+    for c in cases:
+        s = c.meta["sensitivities"]["stiffness"]
+        c.meta["sensitivities"].update(faint=1e-5 * s, strong=s)
+    out = diagnose(cases, [_Named("faint", "faint", (-1.0, 1.0)), _Named("strong", "strong", (-1.0, 1.0)),
+                           _Named("unbounded", "strong")], BASELINE)
+    v = {r["name"]: r for r in out["rounds"] if not r["baseline"]}
+    assert v["faint"]["observable"] is False and v["faint"]["reach_pct"] < 0.01
+    assert "not observable in these runs" in v["faint"]["reason"]
+    # a short-wave sensitivity as large as the load's own short waves moves the error by points
+    assert v["strong"]["observable"] is True and v["strong"]["reach_pct"] > 1.0
+    assert "not observable" not in v["strong"]["reason"]
+    assert v["unbounded"]["reach_pct"] is None and v["unbounded"]["observable"] is None
+    assert out["accepted"] == []

@@ -186,3 +186,5 @@ def test_a_ramp_friction_change_is_below_what_free_rolling_runs_can_see(site, tm
     # The candidate was scored on both channels, and what it gained is below the pass line or correct.
     scored = [v for res in rep["channels"].values() for v in res["rounds"] if v["name"].startswith("surface_friction")]
     assert len(scored) >= 2 and all(v["params"] for v in scored)
+    # and each says how far its credible range could move the held-out error (observability)
+    assert all(v["reach_pct"] is not None and v["observable"] is not None for v in scored)

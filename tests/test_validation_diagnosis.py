@@ -43,3 +43,22 @@ def test_a_tilt_is_scored_by_its_size():
     row = score_diagnosis(effects, {"micro": micro}).iloc[0]
     assert row.verdict == "found" and row.true_value == 3.8 and row.found_value == 4.1
     assert "which edge" in row.note
+
+
+def test_a_missed_effect_the_runs_cannot_show_is_not_observable():
+    effects = {"macro": [{"name": "ramp_friction", "mu": 0.5}]}
+
+    def rounds(*observable):
+        return [{"name": "surface_friction[ramp_plate]", "round": 0, "baseline": False, "observable": o,
+                 "reach_pct": 0.05 if o is False else 3.0} for o in observable]
+
+    blind = {"channels": {"fz_N": {"accepted": [], "rounds": rounds(False)},
+                          "fy_N": {"accepted": [], "rounds": rounds(False)}}}
+    row = score_diagnosis(effects, {"macro": blind}).iloc[0]
+    assert row.verdict == "not observable" and "0.05 points" in row.note
+    # one channel that could have shown it: the diagnosis missed it
+    seen = {"channels": {"fz_N": {"accepted": [], "rounds": rounds(False)},
+                         "fy_N": {"accepted": [], "rounds": rounds(True)}}}
+    assert score_diagnosis(effects, {"macro": seen}).iloc[0].verdict == "missed"
+    # not assessed (no rounds recorded) is no excuse either
+    assert score_diagnosis(effects, {"macro": {"channels": {"fz_N": {"accepted": []}}}}).iloc[0].verdict == "missed"

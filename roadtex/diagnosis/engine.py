@@ -122,6 +122,18 @@ class Candidate:
         """The case with this cause applied, for the next round (extensions with a state override it)."""
         return case.with_prediction(self.apply(case, params))
 
+    def reach(self, cases: Sequence[Case]) -> list[dict] | None:
+        """Parameter sets at the edges of the cause's credible range, or None (not assessed).
+
+        The engine applies each to the held-out cases: when none moves their
+        Eq. 22 error by more than the smallest gain worth a claim, the runs
+        cannot show this cause whatever its size (``Verdict.reach_pct``,
+        ``Verdict.observable``), which is a statement about the experiment,
+        not that the cause is absent. ``cases`` are the training cases (a
+        candidate may need its fitted context to build the sets).
+        """
+        return None
+
     def check(self, cases: Sequence[Case], params: dict) -> str | None:
         """Why the fitted cause is not credible (its signature fails, its parameters are unphysical), or None.
 
@@ -262,6 +274,13 @@ class LinearisedRefit(Candidate):
                if not lo <= params[p] <= hi]
         return ("unphysical: " + "; ".join(out)) if out else None
 
+    def reach(self, cases):
+        # Each bounded coefficient at either end of its credible range, the others at 0.
+        if not self.bounds:
+            return None
+        zero = dict.fromkeys(self.parameters, 0.0)
+        return [{**zero, p: float(v)} for p, ends in self.bounds.items() if p in zero for v in ends]
+
     def _design(self, case):
         try:
             sens = case.meta["sensitivities"]
@@ -392,6 +411,9 @@ class Crosstalk(Candidate):
     def apply(self, case, params):
         return case.predicted + params["coefficient"] * self._source(case)
 
+    def reach(self, cases):
+        return [{"coefficient": k} for k in (-self.max_coefficient, self.max_coefficient)]
+
     def check(self, cases, params):
         k = params["coefficient"]
         if abs(k) > self.max_coefficient:
@@ -477,6 +499,10 @@ class Verdict:
     region_error_after_pct: float | None
     passed: bool
     reason: str
+    #: Largest change of the mean held-out error any parameter set at the edges of the credible range
+    #: makes, points (None: not assessed), and whether it exceeds the smallest gain worth a claim.
+    reach_pct: float | None = None
+    observable: bool | None = None
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -519,11 +545,33 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
         ra = float(np.nanmean(heldout_errors(held, after, cand.region)))
     significant = mean > min_gain_pct and mean > z * se
     passed = significant and implausible is None
+    reach_pct = _reach(cand, train, held, before)
+    observable = None if reach_pct is None else bool(reach_pct > min_gain_pct)
     reason = (f"held-out gain {mean:.3g} +- {se:.2g} points" +
               ("" if significant else f" (needs > {min_gain_pct:g} and > {z:g} standard errors)") +
-              ("" if implausible is None else f"; rejected: {implausible}"))
+              ("" if implausible is None else f"; rejected: {implausible}") +
+              ("" if observable is not False else
+               f"; not observable in these runs: across its credible range it moves the held-out error by at most "
+               f"{reach_pct:.2g} points"))
     return Verdict(cand.name, params, mean, se, float(np.nanmean(before)), float(np.nanmean(after_e)), rb, ra,
-                   passed, reason)
+                   passed, reason, reach_pct, observable)
+
+
+def _reach(cand: Candidate, train, held, before) -> float | None:
+    """The largest mean |change| of the held-out errors over ``cand.reach`` (see :meth:`Candidate.reach`)."""
+    try:
+        probes = cand.reach(train)
+        if not probes:
+            return None
+        changes = []
+        for params in probes:
+            after = heldout_errors(held, [cand.apply(c, params) for c in held])
+            d = np.abs(after - before)
+            if np.isfinite(d).any():
+                changes.append(float(np.nanmean(d)))
+    except ValueError:
+        return None
+    return max(changes) if changes else None
 
 
 def diagnose(cases: Sequence[Case], candidates: Sequence[Candidate], baseline: Candidate, *,

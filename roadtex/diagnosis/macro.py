@@ -243,6 +243,9 @@ class TyreEnveloping(Candidate):
                     f"[{math.exp(lo * self.log_probe):.3g}, {math.exp(hi * self.log_probe):.3g}]")
         return None
 
+    def reach(self, cases):
+        return [{"exponent": float(t), "exponent_se": 0.0} for t in self.t_range]
+
     def factor(self, params) -> tuple[float, float]:
         """The bending-stiffness factor and its standard error."""
         f = math.exp(float(params["exponent"]) * self.log_probe)

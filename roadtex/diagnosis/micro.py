@@ -505,6 +505,9 @@ class FlashTemperature(_MicroCandidate):
     def state_change(self, case, params):
         return {"tg_C": params["tg_C"]}
 
+    def reach(self, cases):
+        return [{"tg_C": float(self.grid[0])}, {"tg_C": float(self.grid[-1])}]
+
     def fit(self, cases):
         r = _grid_fit(cases, self.grid, lambda v: [{**c.meta["state"], "tg_C": float(v)} for c in cases])
         return {"tg_C": r["value"], "tg_C_se": r["se"], "at_grid_edge": r["at_edge"],
@@ -536,6 +539,10 @@ class RubberWarmup(_MicroCandidate):
 
     def state_change(self, case, params):
         return {"warmup_length_m": params["warmup_length_mm"] * 1e-3}
+
+    def reach(self, cases):
+        # The longest warm-up keeps the first frame's temperature over most of the run: the largest effect.
+        return [{"warmup_length_mm": math.exp(float(self.grid[-1])) * 1e3}]
 
     def fit(self, cases):
         r = _grid_fit(cases, self.grid,
@@ -604,6 +611,12 @@ class FineTexture(_MicroCandidate):
     def state_change(self, case, params):
         return {"fine_lambda_m": params["lambda_min_mm"] * 1e-3}
 
+    def reach(self, cases):
+        tables = [c.meta["record"].fine for c in cases]
+        if not tables or any(t is None for t in tables):
+            return None
+        return [{"lambda_min_mm": 10.0 ** float(v) * 1e3} for v in (tables[0].delta[0], tables[0].delta[-1])]
+
     def fit(self, cases):
         tables = [c.meta["record"].fine for c in cases]
         if any(t is None for t in tables):
@@ -668,6 +681,11 @@ class PartialContact(_MicroCandidate):
 
     def state_change(self, case, params):
         return {"edge_drop_m": params["edge_drop_mm"] * 1e-3}
+
+    def reach(self, cases):
+        if any(c.meta["record"].face is None or c.meta["record"].pressure is None for c in cases):
+            return None
+        return [{"edge_drop_mm": float(self.grid[-1])}]
 
     def fit(self, cases):
         if any(c.meta["record"].face is None or c.meta["record"].pressure is None for c in cases):

@@ -16,7 +16,9 @@ MACRO_NOTE = (
     "points), gain_se_pct its standard error across those repeats (the noise floor). A candidate passes when "
     "the gain exceeds min_gain_pct and significance_z standard errors and beats the baseline re-fit of the "
     "tyre (mis-calibration); the best passing one is accepted and the search repeats. Region errors are "
-    "inside the candidate's surface. main_parameter is the cause's physical parameter: tyre factors, a "
+    "inside the candidate's surface. reach_pct is the largest mean change of the held-out errors the "
+    "candidate makes at the edges of its credible range: under min_gain_pct these runs cannot show the "
+    "cause whatever its size. main_parameter is the cause's physical parameter: tyre factors, a "
     "friction coefficient, the rms height of the fitted ramp profile (mm), a sensor gain, a cross-talk "
     "coefficient, the belt's bending-stiffness factor (enveloping), an axle mode's frequency or the order-1 "
     "run-out (mm); value_se is its "
@@ -66,7 +68,7 @@ def macro_table(report: Mapping) -> pd.DataFrame:
                 "mean_gain_pct": v["mean_gain_pct"], "gain_se_pct": v["gain_se_pct"],
                 "heldout_before_pct": v["error_before_pct"], "heldout_after_pct": v["error_after_pct"],
                 "region_before_pct": v["region_error_before_pct"], "region_after_pct": v["region_error_after_pct"],
-                "main_parameter": label, "value": value, "value_se": se, "reason": v["reason"],
+                "reach_pct": v.get("reach_pct"), "main_parameter": label, "value": value, "value_se": se, "reason": v["reason"],
             })
     return pd.DataFrame(rows)
 
@@ -85,7 +87,8 @@ MICRO_NOTE = (
     "exactly from each run's table of estimates at shifted master curves, not linearised. value_se is the "
     "least-squares standard error (from the curvature of the training sum of squares for grid fits), "
     "inflated for the residual's correlation along the run. Region errors are inside the first "
-    "start_region_mm of each run."
+    "start_region_mm of each run. reach_pct: the largest mean change of the held-out errors at the edges "
+    "of the candidate's searched range (under min_gain_pct these runs cannot show it)."
 )
 
 _MICRO_MAIN = {"baseline_refit": "loss_scale", "flash_temperature": "tg_C", "rubber_warmup": "warmup_length_mm",
@@ -104,7 +107,7 @@ def micro_table(report: Mapping) -> pd.DataFrame:
             "passed": v["passed"], "mean_gain_pct": v["mean_gain_pct"], "gain_se_pct": v["gain_se_pct"],
             "heldout_before_pct": v["error_before_pct"], "heldout_after_pct": v["error_after_pct"],
             "region_before_pct": v["region_error_before_pct"], "region_after_pct": v["region_error_after_pct"],
-            "main_parameter": key, "value": params.get(key), "value_se": params.get(f"{key}_se"),
+            "reach_pct": v.get("reach_pct"), "main_parameter": key, "value": params.get(key), "value_se": params.get(f"{key}_se"),
             "reason": v["reason"],
         })
     return pd.DataFrame(rows)

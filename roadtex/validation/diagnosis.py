@@ -4,7 +4,10 @@ On a generated campaign the measured world's effects are known
 (``truth/effects.yaml``): this module says, for each hidden effect, whether
 the diagnosis named it, with which parameter against the true one, and, for
 each named cause, whether anything was hidden behind it (a named cause with
-nothing hidden behind it is a *false claim*). Some differences between the
+nothing hidden behind it is a *false claim*). A hidden effect the diagnosis did
+not name is *not observable* when its candidate, at every edge of its credible
+range, moves no held-out error by the smallest gain worth a claim (the runs
+cannot show it, whatever its size), and *missed* otherwise. Some differences between the
 virtual world and the pipeline's models are not configured effects but part
 of the world's construction (:data:`INHERENT`): the bench's friction truth is
 computed on a surface finer than the laser resolves, so texture below the
@@ -73,6 +76,29 @@ def _accepted(reports: Mapping[str, Mapping | None]) -> list[tuple[str, str, dic
     return out
 
 
+def _scored(reports: Mapping[str, Mapping | None], stage: str, candidate: str) -> list[dict]:
+    """Every verdict of a candidate (name or prefix) in a stage's rounds, over channels."""
+    rep = reports.get(stage)
+    if not rep:
+        return []
+    rounds = ([v for res in rep["channels"].values() for v in res.get("rounds", [])] if stage == "macro"
+              else list(rep.get("rounds", [])))
+    return [v for v in rounds if not v.get("baseline") and _matches(v["name"], candidate)]
+
+
+def _unobservable(verdicts: list[dict]) -> str | None:
+    """The note for a missed effect whose candidate the runs cannot show, or None.
+
+    Only when every verdict of the candidate was assessed and none could move the held-out error by
+    the smallest gain worth a claim: then the runs, not the diagnosis, missed it.
+    """
+    if not verdicts or any(v.get("observable") is not False for v in verdicts):
+        return None
+    reach = max(float(v["reach_pct"]) for v in verdicts)
+    return (f"not observable in these runs: across its credible range the candidate moves the held-out error "
+            f"by at most {reach:.2g} points")
+
+
 def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> pd.DataFrame:
     """One row per hidden effect and per named cause (see the module notes).
 
@@ -100,8 +126,10 @@ def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> 
                 continue
             hits = [(i, ch, v) for i, (st, ch, v) in enumerate(accepted) if st == stage and _matches(v["name"], candidate)]
             if not hits:
-                rows.append({"stage": stage, "effect": name, "candidate": candidate.rstrip("["), "verdict": "missed",
-                             "true_value": e.get(true_key)})
+                note = _unobservable(_scored(reports, stage, candidate))
+                rows.append({"stage": stage, "effect": name, "candidate": candidate.rstrip("["),
+                             "verdict": "missed" if note is None else "not observable",
+                             "true_value": e.get(true_key), "note": note})
                 continue
             for i, ch, v in hits:
                 explained.add(i)
