@@ -24,7 +24,8 @@ CFG = {"training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decade
                     "max_mu": 2.0},
        "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
        "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
-                           "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5}}
+                           "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5,
+                           "cop_check_factor": 1.5, "cop_check_slack_mm": 0.25}}
 MODEL = {"estimator": "klueppel", "rubber_model": "prony", "tg_C": -40.0, "reference_temperature_C": 20.0}
 DELTAS = np.arange(-12, 13) * 0.25
 SPEEDS = (1.0, 2.0, 4.0, 6.0, 9.0, 12.0)
@@ -50,9 +51,10 @@ def _records(deficit_K=0.0, seed=0):
     return out
 
 
-def _contact_records(seed=0, exponent=-0.15, loads_edge_drop_m=0.0):
+def _contact_records(seed=0, exponent=-0.15, loads_edge_drop_m=0.0, cop_edge_drop_m=None):
     """The records at 1, 2 and 3 mm with a pressure table (mu ~ sigma0^exponent), a crowned face and the
-    loads of a block tilted by ``loads_edge_drop_m`` (Winkler: k int_0^d A(s) ds, k = 1e6 N/m^3 per m^2)."""
+    loads of a block tilted by ``loads_edge_drop_m`` (Winkler: k int_0^d A(s) ds, k = 1e6 N/m^3 per m^2);
+    with ``cop_edge_drop_m`` the centres of pressure of a block tilted by that (signed) edge drop."""
     from roadtex.diagnosis.micro_records import pressure_nodes
     from roadtex.friction.tilted_face import TiltedFace
 
@@ -66,8 +68,9 @@ def _contact_records(seed=0, exponent=-0.15, loads_edge_drop_m=0.0):
         for d in (1.0, 2.0, 3.0):  # each surface's runs at 1, 2 and 3 mm
             pressure = micro.ShiftTable(nodes, np.repeat(10.0 ** (exponent * nodes)[:, None], r.x_m.size, axis=1))
             load = 1e6 * face.load_integral(d * 1e-3, loads_edge_drop_m)
+            cop = None if cop_edge_drop_m is None else face.pressure_centre(d * 1e-3, cop_edge_drop_m)
             out.append(micro.MicroRecord(r.surface, d, r.speed_m_min, r.x_m, r.measured, r.table,
-                                         r.T_estimate_C, r.T_before_C, r.T_after_C, None, pressure, face, load))
+                                         r.T_estimate_C, r.T_before_C, r.T_after_C, None, pressure, face, load, cop))
     return out
 
 
@@ -307,3 +310,23 @@ def test_the_candidates_panel_marks_the_accepted_candidate_not_every_passing_one
     assert colours.count(green) == 1  # only the accepted bar; the other passing one is lighter
     assert any("not scored" in t.get_text() for t in ax.texts)
     plt.close(fig)
+
+
+@pytest.mark.parametrize("drop_m", [3.5e-3, -3.5e-3])
+def test_the_centre_of_pressure_tells_which_edge_touches(drop_m):
+    records = _contact_records(loads_edge_drop_m=abs(drop_m), cop_edge_drop_m=drop_m)
+    report, _ = _diagnose(_measured(records, {"edge_drop_m": drop_m}))
+    first = report["accepted"][0]
+    assert first["name"] == "partial_contact"
+    assert first["params"]["edge_drop_mm"] == pytest.approx(drop_m * 1e3, rel=0.25)
+    assert first["params"]["edge_drop_cop_mm"] == pytest.approx(drop_m * 1e3, abs=0.25)
+    assert first["params"]["sign_from"] == "centre of pressure"
+
+
+def test_a_tilt_the_centre_of_pressure_does_not_show_is_refused():
+    # The friction residual and the loads look like a tilt, but the load acts under the block centre.
+    records = _contact_records(loads_edge_drop_m=3.5e-3, cop_edge_drop_m=0.0)
+    report, _ = _diagnose(_measured(records, {"edge_drop_m": 3.5e-3}))
+    assert "partial_contact" not in [v["name"] for v in report["accepted"]]
+    verdict = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
+    assert "centres of pressure measured on the force table allow" in verdict["reason"]

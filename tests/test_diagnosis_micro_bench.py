@@ -132,7 +132,9 @@ def test_a_tilted_block_is_fitted_and_only_the_tilt_or_the_rubber_is_blamed(cont
     report, _ = run_micro_diagnosis(records, CONTACT_DIAGNOSIS, contact_trial.model, z=2.33, min_gain_pct=0.2,
                                     max_causes=4)
     tilt = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
-    assert tilt["params"]["edge_drop_mm"] == pytest.approx(abs(drop), rel=0.25)
+    # the size from the friction, the edge from the force table's centre of pressure
+    assert tilt["params"]["edge_drop_mm"] == pytest.approx(drop, rel=0.25)
+    assert tilt["params"]["edge_drop_cop_mm"] == pytest.approx(drop, rel=0.25)
     assert tilt["passed"]
     assert report["accepted"][0]["name"] in {"partial_contact", "baseline_refit"}
     assert set(_named(report)) <= {"partial_contact"}
@@ -145,3 +147,6 @@ def test_an_aligned_block_on_the_contact_bench_is_not_called_tilted(contact_tria
     report, _ = run_micro_diagnosis(records, CONTACT_DIAGNOSIS, contact_trial.model, z=2.33, min_gain_pct=0.2,
                                     max_causes=4)
     assert _named(report) == []
+    # the aligned block's centre of pressure lags the CNC by the block's shear only: no edge drop
+    tilt = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
+    assert abs(tilt["params"]["edge_drop_cop_mm"]) <= 0.5

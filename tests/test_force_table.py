@@ -426,3 +426,78 @@ def test_trend_line_is_the_mean_over_speeds(concrete_d1, fast_run):
     np.testing.assert_array_equal(pf.trend_line(synthetic), [2.0, 2.0, 3.0, np.nan])
     with pytest.raises(ValueError):
         pf.trend_line([np.ones(3), np.ones(4)])
+
+
+# ---------------------------------------------------------------------------
+# centre of pressure from the table's moments
+# ---------------------------------------------------------------------------
+
+
+def test_centre_of_pressure_inverts_the_moments_of_a_known_load():
+    rng = np.random.default_rng(3)
+    n = 400
+    x_cp, y_cp = 0.12 + 0.01 * rng.standard_normal(n), -0.004 + 0.002 * rng.standard_normal(n)
+    fx, fy, fz = 40 + rng.standard_normal(n), 3 + rng.standard_normal(n), 150 + 5 * rng.standard_normal(n)
+    origin = pf.TableOrigin(0.125, 0.001, 0.06, yaw_deg=2.0)
+    rx, ry, rz = x_cp - origin.x_m, y_cp - origin.y_m, origin.depth_m
+    fz_up = -fz  # on the table, z up
+    mx, my = ry * fz_up - rz * fy, rz * fx - rx * fz_up
+    c, s = np.cos(np.radians(2.0)), np.sin(np.radians(2.0))
+    df = pd.DataFrame({"fx_N": c * fx + s * fy, "fy_N": -s * fx + c * fy, "fz_N": fz,
+                       "mx_N_m": c * mx + s * my, "my_N_m": -s * mx + c * my})
+    got_x, got_y = pf.centre_of_pressure(df, origin)
+    np.testing.assert_allclose(got_x, x_cp, atol=1e-12)
+    np.testing.assert_allclose(got_y, y_cp, atol=1e-12)
+    df.loc[5, "fz_N"] = 2.0  # an unloaded sample has no centre of pressure
+    assert np.isnan(pf.centre_of_pressure(df, origin)[0][5])
+    with pytest.raises(ValueError, match="mx_N_m"):
+        pf.centre_of_pressure(df.drop(columns="mx_N_m"), origin)
+
+
+@pytest.mark.parametrize("md, fragment", [
+    ({"x_m": 0.1, "y_m": 0.0}, "depth_mm"),
+    ({"x_m": 0.1, "y_m": 0.0, "depth_mm": -5}, "depth"),
+    ({"x_m": "a", "y_m": 0.0, "depth_mm": 60}, "x_m"),
+])
+def test_a_bad_table_origin_names_the_field(md, fragment, tmp_path):
+    with pytest.raises(InputError, match="table_origin") as err:
+        pf.TableOrigin.from_metadata(md, tmp_path / "campaign.yaml")
+    assert "campaign.yaml" in str(err.value) and fragment in str(err.value)
+    with pytest.raises(ValueError, match="misalignment"):
+        pf.TableOrigin(0.0, 0.0, 0.06, yaw_deg=60.0)
+
+
+def test_the_virtual_table_s_moments_give_the_contact_s_centre_of_pressure(concrete, lines, spec):
+    """An aligned and a tilted block: the centre of pressure the processing takes from the log (the
+    table's yaw not declared) is the contact's within the load cells' zero offsets (0.5 N on Fx is
+    0.2 mm at 1 mm's 150 N through the table's 60 mm depth), and the run summary's offset from the
+    CNC's block centre is the tilt's shift plus the block's shear under the friction."""
+    from roadtex.friction.experiment import DragLog, run_summary
+
+    line = lines["concrete"]
+    origin = pf.TableOrigin(0.5 * (line.x_start_m + line.x_end_m), line.y_m, spec.table_depth_m, 0.0)
+    offsets = {}
+    for e in (0.0, 2e-3):
+        surf = concrete if e == 0 else dataclasses.replace(concrete, spec=dataclasses.replace(spec, edge_drop_m=e))
+        loaded = surf.loaded(1e-3) if e else concrete.loaded(1e-3)
+        res = _run(loaded, 6.0)
+        x_cp, _ = pf.centre_of_pressure(res.log, origin)
+        truth = res.truth["slider_x_m"].to_numpy()
+        true_cp = truth + loaded.at_stations(loaded.cp_u_m, truth)
+        w = pf.sliding_window(res.log)
+        err = (x_cp - true_cp)[w.mask_slice]
+        assert abs(np.nanmedian(err)) < 0.4e-3, e
+        summary = run_summary([DragLog("r", res.log, "concrete", 1.0, 6.0, 1, origin)])
+        offsets[e] = float(summary["cop_offset_mm"].iloc[0])
+        assert np.isfinite(summary["cop_offset_std_mm"].iloc[0])
+    shear_lag_mm = offsets[0.0]
+    assert -1.5 < shear_lag_mm < 0.0  # the face lags the CNC by the block's shear
+    # the tilt's shift, as the face's Winkler pressure centre has it
+    from roadtex.friction.tilted_face import TiltedFace
+
+    d = np.array([1e-3, 2e-3, 3e-3])
+    face = TiltedFace(d, -np.expm1(-d / spec.face_crown_m))
+    expected_mm = face.pressure_centre(1e-3, 2e-3) * 0.5 * spec.block_length_m * 1e3
+    assert offsets[2e-3] - shear_lag_mm == pytest.approx(expected_mm, rel=0.15)
+    without = run_summary([DragLog("r", res.log, "concrete", 1.0, 6.0, 1)])
+    assert np.isnan(without["cop_offset_mm"].iloc[0])

@@ -43,6 +43,29 @@ def test_a_flat_tilted_face_touches_over_d_over_e_of_its_length():
     assert flat.fraction(2e-3, 1e-3) == pytest.approx(1.0)
 
 
+def test_a_flat_tilted_face_presses_a_wedge_or_a_trapezoid():
+    # Winkler under a flat face: the interference d - e (1 - s) / 2 is a wedge from the leading edge
+    # (centroid a third of its length behind the edge) or, in full contact, a trapezoid.
+    flat = TiltedFace([1e-6], [1.0])
+    for d, e in ((1e-3, 2e-3), (1e-3, 4e-3)):
+        assert flat.pressure_centre(d, e) == pytest.approx(1.0 - 2.0 * d / e / 3.0, abs=0.005)
+    for d, e in ((2e-3, 1e-3), (3e-3, 0.5e-3)):
+        assert flat.pressure_centre(d, e) == pytest.approx(e / (3.0 * (2.0 * d - e)), abs=0.005)
+
+
+def test_the_pressure_centre_moves_to_the_touching_edge():
+    face = _exponential_face()
+    assert face.pressure_centre(2e-3, 0.0) == 0.0
+    for d in D_M:
+        c = [face.pressure_centre(d, e) for e in (0.25e-3, 1e-3, 2e-3, 4e-3, 8e-3)]
+        assert np.all(np.diff(c) > 0) and 0 < c[0] and c[-1] < 1
+        assert face.pressure_centre(d, -2e-3) == -face.pressure_centre(d, 2e-3)
+    # a deeper press spreads the load back over the face
+    assert face.pressure_centre(1e-3, 2e-3) > face.pressure_centre(2e-3, 2e-3) > face.pressure_centre(3e-3, 2e-3)
+    with pytest.raises(ValueError, match="positive displacement"):
+        face.pressure_centre(0.0, 1e-3)
+
+
 def test_tilt_loses_contact_symmetrically_and_most_at_small_displacements():
     face = _exponential_face()
     for d in D_M:
@@ -82,6 +105,8 @@ def test_the_contact_law_matches_the_bench_s_tilted_block():
             assert np.all(bench.fz_N < aligned.fz_N)
             shift = np.median(bench.cp_u_m - aligned.cp_u_m)
             assert shift * np.sign(e) > 1e-3
+            # ... by what the face's Winkler pressure centre says (what the table's moments measure)
+            assert shift == pytest.approx(face.pressure_centre(d, e) * 0.5 * spec.block_length_m, rel=0.08)
     with pytest.raises(ValueError, match="edge_drop_m"):
         ft.DragTestSpec(edge_drop_m=float("nan"))
 

@@ -62,3 +62,11 @@ def test_a_missed_effect_the_runs_cannot_show_is_not_observable():
     assert score_diagnosis(effects, {"macro": seen}).iloc[0].verdict == "missed"
     # not assessed (no rounds recorded) is no excuse either
     assert score_diagnosis(effects, {"macro": {"channels": {"fz_N": {"accepted": []}}}}).iloc[0].verdict == "missed"
+
+
+def test_a_tilt_with_its_sign_from_the_centre_of_pressure_is_scored_signed():
+    effects = {"micro": [{"name": "partial_contact", "edge_drop_mm": -3.8}]}
+    micro = {"accepted": [_verdict("partial_contact", edge_drop_mm=-4.1, sign_from="centre of pressure")]}
+    row = score_diagnosis(effects, {"micro": micro}).iloc[0]
+    assert row.verdict == "found" and row.true_value == -3.8 and row.found_value == -4.1
+    assert "centre of pressure" in row.note

@@ -249,6 +249,16 @@ properties:
                       y_m: {type: number, description: Section y of the drag line.}
                   ambient_C: {type: number, description: Room temperature during the test.}
                   dwell_s: {type: number, minimum: 0, description: Time the block is held pressed before the CNC moves.}
+                  table_origin:
+                    description: The force table's measuring origin (its moments are about it); with it the runs' centre of pressure is computed.
+                    type: object
+                    required: [x_m, y_m, depth_mm]
+                    additionalProperties: false
+                    properties:
+                      x_m: {type: number, description: Section x of the origin.}
+                      y_m: {type: number, description: Section y of the origin.}
+                      depth_mm: {type: number, minimum: 0, description: How far the origin lies below the contact surface.}
+                      yaw_deg: {type: number, exclusiveMinimum: -45, exclusiveMaximum: 45, description: Angle of the table's x axis from the drag line (default 0).}
         - if: {properties: {instrument: {const: rubber_rig}}}
           then:
             required: [metadata]

@@ -201,6 +201,11 @@ class MicroRecord:
     load_N : float or None
         The run's mean normal force in steady sliding (the estimate's
         conditions): the loads at several displacements bound the tilt.
+    cop_share : float or None
+        The runs' mean centre of pressure ahead of the block centre in
+        steady sliding, over the block's half-length (the force table's
+        moments; None without the table's origin): a tilt moves it towards
+        the touching edge (:meth:`~roadtex.friction.tilted_face.TiltedFace.pressure_centre`).
     """
 
     surface: str
@@ -216,6 +221,7 @@ class MicroRecord:
     pressure: ShiftTable | None = None
     face: TiltedFace | None = None
     load_N: float | None = None
+    cop_share: float | None = None
 
     @property
     def case_id(self) -> str:
@@ -642,7 +648,8 @@ class PartialContact(_MicroCandidate):
     name = "partial_contact"
     signature = "residual shrinking with the displacement, following the tilted face's lost contact share"
 
-    def __init__(self, edge_drop_range_mm=(0.0, 5.0), step_mm=0.25, load_factor=1.5, load_slack_mm=0.5):
+    def __init__(self, edge_drop_range_mm=(0.0, 5.0), step_mm=0.25, load_factor=1.5, load_slack_mm=0.5,
+                 cop_factor=1.5, cop_slack_mm=0.25):
         lo, hi = (float(v) for v in edge_drop_range_mm)
         if not 0 <= lo < hi:
             raise ValueError("diagnosis.micro.partial_contact.edge_drop_range_mm must be two increasing lengths >= 0")
@@ -655,6 +662,36 @@ class PartialContact(_MicroCandidate):
             raise ValueError("diagnosis.micro.partial_contact.load_check_factor must be >= 1 and "
                              "load_check_slack_mm >= 0")
         self.load_factor, self.load_slack_mm = float(load_factor), float(load_slack_mm)
+        if not (float(cop_factor) >= 1 and float(cop_slack_mm) >= 0):
+            raise ValueError("diagnosis.micro.partial_contact.cop_check_factor must be >= 1 and "
+                             "cop_check_slack_mm >= 0")
+        self.cop_factor, self.cop_slack_mm = float(cop_factor), float(cop_slack_mm)
+
+    def cop_edge_drop_mm(self, cases) -> tuple[float | None, str]:
+        """The signed edge drop the measured centres of pressure imply (least squares of each surface's
+        mean offsets at its displacements against the face's law), the smallest in size over the
+        surfaces (a surface's own form under the block moves the centre too), and what it was read from.
+        None when no record carries a centre of pressure."""
+        best, parts = None, []
+        signed = np.concatenate([-self.grid[::-1], self.grid[self.grid > 0]])
+        for surface in sorted({c.meta["surface"] for c in cases}):
+            shares: dict = {}
+            face = None
+            for c in cases:
+                r = c.meta["record"]
+                if c.meta["surface"] == surface and r.cop_share is not None and math.isfinite(r.cop_share):
+                    shares.setdefault(c.meta["displacement_mm"], []).append(float(r.cop_share))
+                    face = r.face
+            if not shares or face is None:
+                continue
+            d = sorted(shares)
+            measured = np.array([np.mean(shares[k]) for k in d])
+            sse = [float(np.sum((np.array([face.pressure_centre(k * 1e-3, e * 1e-3) for k in d]) - measured) ** 2))
+                   for e in signed]
+            e_cop = float(signed[int(np.argmin(sse))])
+            parts.append(f"{surface} {e_cop:.3g} mm from {len(d)} displacements")
+            best = e_cop if best is None or abs(e_cop) < abs(best) else best
+        return best, "; ".join(parts)
 
     def load_bound_mm(self, cases) -> tuple[float | None, str]:
         """The edge drop the measured loads imply (least squares of the log load ratios between a surface's
@@ -693,22 +730,36 @@ class PartialContact(_MicroCandidate):
         r = _grid_fit(cases, self.grid, lambda v: [{**c.meta["state"], "edge_drop_m": float(v) * 1e-3} for c in cases],
                       transform=lambda v: v)
         ratios = {c.meta["displacement_mm"]: _contact_ratio(c, {"edge_drop_m": r["value"] * 1e-3}) for c in cases}
-        return {"edge_drop_mm": r["value"], "edge_drop_mm_se": r["se_native"], "at_grid_edge": r["at_edge"],
-                "contact_ratio": {f"{d:g}mm": v for d, v in sorted(ratios.items())}}
+        out = {"edge_drop_mm": r["value"], "edge_drop_mm_se": r["se_native"], "at_grid_edge": r["at_edge"],
+               "contact_ratio": {f"{d:g}mm": v for d, v in sorted(ratios.items())}}
+        e_cop, source = self.cop_edge_drop_mm(cases)
+        if e_cop is not None:
+            # The friction residual gives the tilt's size; the centre of pressure, which edge touches.
+            out.update(edge_drop_mm=math.copysign(r["value"], e_cop) if e_cop else r["value"], edge_drop_cop_mm=e_cop,
+                       edge_drop_cop_source=source, sign_from="centre of pressure" if e_cop else None)
+        return out
 
     def own_check(self, cases, params):
+        size = abs(params["edge_drop_mm"])
         if params["at_grid_edge"]:
-            if params["edge_drop_mm"] <= self.grid[0] and self.grid[0] == 0:
+            if size <= self.grid[0] and self.grid[0] == 0:
                 return "no tilt: the best edge drop is 0 (the aligned block)"
-            return f"edge drop {params['edge_drop_mm']:.3g} mm at the edge of the searched range: not identified"
+            return f"edge drop {size:.3g} mm at the edge of the searched range: not identified"
+        e_cop = params.get("edge_drop_cop_mm")
+        if e_cop is not None:
+            allowed = self.cop_factor * abs(e_cop) + self.cop_slack_mm
+            if size > allowed:
+                return (f"the centres of pressure measured on the force table allow an edge drop of {abs(e_cop):.3g} "
+                        f"mm ({params.get('edge_drop_cop_source')}; up to {allowed:.3g} mm), not {size:.3g} mm: "
+                        "the block rests on more of its face than such a tilt leaves")
         bound, source = self.load_bound_mm(cases)
         if bound is None:
             return ("no surface has loads at two displacements: a tilt cannot be told from the estimate's own "
                     "trend with the displacement")
         allowed = self.load_factor * bound + self.load_slack_mm
-        if params["edge_drop_mm"] > allowed:
+        if size > allowed:
             return (f"the measured loads allow an edge drop of {bound:.3g} mm ({source}; up to {allowed:.3g} mm), "
-                    f"not {params['edge_drop_mm']:.3g} mm: the residual's trend with the displacement is not a tilt")
+                    f"not {size:.3g} mm: the residual's trend with the displacement is not a tilt")
         for c in cases:
             p = math.log10(_contact_ratio(c, self.state_change(c, params)))
             table = c.meta["record"].pressure
@@ -741,7 +792,7 @@ def micro_candidates(cfg: Mapping, fine: bool = True, contact: bool = True) -> t
     if contact:
         pc = cfg["partial_contact"]
         named.append(PartialContact(pc["edge_drop_range_mm"], pc["edge_drop_step_mm"], pc["load_check_factor"],
-                                    pc["load_check_slack_mm"]))
+                                    pc["load_check_slack_mm"], pc["cop_check_factor"], pc["cop_check_slack_mm"]))
     return named, LossScale(cfg["loss_scale_range"], cfg["master_shift_range_decades"], cfg["shift_step_decades"],
                             cfg["loss_slope_range"], cfg["loss_slope_step"])
 

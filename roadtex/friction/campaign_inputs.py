@@ -40,8 +40,11 @@ def drag_logs(campaign, surface: str) -> list[DragLog]:
     for m in runs:
         md = m.metadata
         df = force_table.read_force_log(m.path, sample_rate_Hz=float(md["sample_rate_Hz"]))
+        origin = md.get("table_origin")
+        if origin is not None:
+            origin = force_table.TableOrigin.from_metadata(origin, campaign.manifest_path)
         out.append(DragLog(m.id, df, surface, float(md["displacement_mm"]), float(md["speed_m_min"]),
-                           int(md.get("repeat", 1))))
+                           int(md.get("repeat", 1)), origin))
     return out
 
 

@@ -26,16 +26,22 @@ __all__ = ["RUN_COLUMNS", "DragLog", "position_grid", "run_summary", "surface_ex
 
 #: Columns of :func:`run_summary`.
 RUN_COLUMNS = ("run", "surface", "displacement_mm", "speed_m_min", "repeat", "cruise_speed_m_s", "fz_mean_N",
-               "fz_std_N", "mu_steady", "mu_peak", "x_sliding_start_m", "x_sliding_stop_m", "n_samples")
+               "fz_std_N", "mu_steady", "mu_peak", "x_sliding_start_m", "x_sliding_stop_m", "cop_offset_mm",
+               "cop_offset_std_mm", "n_samples")
 
 
 class DragLog:
-    """One drag run: its log (:func:`~roadtex.friction.force_table.read_force_log`) and manifest fields."""
+    """One drag run: its log (:func:`~roadtex.friction.force_table.read_force_log`) and manifest fields.
+
+    ``table_origin`` (:class:`~roadtex.friction.force_table.TableOrigin`, optional) is where the table's
+    moments are taken about: with it the run summary gives the centre of pressure.
+    """
 
     def __init__(self, run_id: str, df: pd.DataFrame, surface: str, displacement_mm: float, speed_m_min: float,
-                 repeat: int):
+                 repeat: int, table_origin: force_table.TableOrigin | None = None):
         self.run_id, self.df, self.surface = run_id, df, surface
         self.displacement_mm, self.speed_m_min, self.repeat = float(displacement_mm), float(speed_m_min), int(repeat)
+        self.table_origin = table_origin
 
     @property
     def speed_m_s(self) -> float:
@@ -64,11 +70,22 @@ def run_summary(runs: Sequence[DragLog], min_fz_N: float = force_table.DEFAULT_M
             raise ValueError(f"run {r.run_id}: no steady sliding found: {err}") from err
         fz = r.df["fz_N"].to_numpy()[w.mask_slice]
         x = r.df["x_m"].to_numpy()
+        cop, cop_sd = float("nan"), float("nan")
+        if r.table_origin is not None:
+            # Offset of the centre of pressure from the block centre as the CNC reads it, in steady
+            # sliding (it includes the drive's deflection under the friction force, Fx / k, which is
+            # a few hundredths of a millimetre against the millimetres of a tilt).
+            x_cp, _ = force_table.centre_of_pressure(r.df, r.table_origin, min_fz_N=min_fz_N)
+            u = (x_cp - x)[w.mask_slice]
+            u = u[np.isfinite(u)]
+            if u.size:
+                cop, cop_sd = float(np.mean(u)) * 1e3, float(np.std(u)) * 1e3
         rows.append({"run": r.run_id, "surface": r.surface, "displacement_mm": r.displacement_mm,
                      "speed_m_min": r.speed_m_min, "repeat": r.repeat, "cruise_speed_m_s": w.speed_m_s,
                      "fz_mean_N": float(np.mean(fz)), "fz_std_N": float(np.std(fz)), "mu_steady": w.steady_mu,
                      "mu_peak": w.peak_mu, "x_sliding_start_m": float(x[w.start]),
-                     "x_sliding_stop_m": float(x[w.stop - 1]), "n_samples": len(r.df)})
+                     "x_sliding_stop_m": float(x[w.stop - 1]), "cop_offset_mm": cop, "cop_offset_std_mm": cop_sd,
+                     "n_samples": len(r.df)})
     return pd.DataFrame(rows, columns=list(RUN_COLUMNS)).sort_values(
         ["displacement_mm", "speed_m_min", "repeat"], ignore_index=True)
 

@@ -30,6 +30,15 @@ The precisions (1 us, 0.1 um, 0.1 mN, 0.01 mN m) lie far below the CNC's
 position read-out and the load cells' noise, so rounding never shows in
 ``mu``. Writers: :func:`roadtex.site.instruments.force_table.write_force_log`.
 
+Centre of pressure
+------------------
+The moments are about the table's measuring origin, which lies ``depth`` below
+the contact surface; with the origin and the table's yaw from the drag line
+(manifest ``table_origin``, :class:`TableOrigin`), the forces and moments give
+where the normal load acts (:func:`centre_of_pressure`): its offset from the
+block centre along the drag tells a block resting on one edge (a tilt) from
+one resting on its whole face, which the friction alone barely does.
+
 Processing
 ----------
 :func:`experimental_mu` is ``Fx / Fz`` where ``Fz`` exceeds a threshold;
@@ -53,8 +62,8 @@ from roadtex.friction.scan import DRAG_STEP_M
 
 __all__ = [
     "COLUMN_FORMATS", "DEFAULT_MIN_FZ_N", "DEFAULT_MIN_SAMPLES", "FORMAT", "LOG_COLUMNS", "MAX_GAP_PERIODS",
-    "POSITION_BIN_M", "RATE_TOLERANCE", "SlidingWindow", "cnc_speed_m_s", "experimental_mu", "mu_on_positions",
-    "read_force_log", "sliding_window", "trend_line",
+    "POSITION_BIN_M", "RATE_TOLERANCE", "SlidingWindow", "TableOrigin", "centre_of_pressure", "cnc_speed_m_s",
+    "experimental_mu", "mu_on_positions", "read_force_log", "sliding_window", "trend_line",
 ]
 
 #: Name of the log format.
@@ -283,6 +292,77 @@ def cnc_speed_m_s(df: pd.DataFrame, smoothing_s: float = SPEED_SMOOTHING_S) -> n
     i = np.arange(t.size)
     lo, hi = np.clip(i - h, 0, t.size - 1), np.clip(i + h, 0, t.size - 1)
     return (x[hi] - x[lo]) / (t[hi] - t[lo])
+
+
+@dataclasses.dataclass(frozen=True)
+class TableOrigin:
+    """The force table's measuring origin: where its moments are taken about.
+
+    Attributes
+    ----------
+    x_m, y_m : float
+        The origin in the section's frame (the scan's and the drag line's).
+    depth_m : float
+        How far the origin lies below the contact surface (a plate's origin sits
+        under its top by the plate's and the sample's thickness).
+    yaw_deg : float
+        Angle of the table's x axis from the drag line (the table's channels are
+        turned back by it before the centre of pressure is taken).
+    """
+
+    x_m: float
+    y_m: float
+    depth_m: float
+    yaw_deg: float = 0.0
+
+    def __post_init__(self):
+        for name in ("x_m", "y_m", "depth_m", "yaw_deg"):
+            if not _is_number(getattr(self, name)):
+                raise ValueError(f"table_origin.{name} must be a finite number, got {getattr(self, name)!r}")
+        if self.depth_m < 0:
+            raise ValueError(f"table_origin depth must be >= 0 (the origin under the surface), got {self.depth_m!r}")
+        if abs(self.yaw_deg) >= 45:
+            raise ValueError(f"table_origin.yaw_deg {self.yaw_deg!r} is no misalignment (|yaw| < 45 deg expected)")
+
+    @classmethod
+    def from_metadata(cls, md, path) -> TableOrigin:
+        """From a drag run's manifest ``table_origin`` (``x_m``, ``y_m``, ``depth_mm``, ``yaw_deg``)."""
+        try:
+            return cls(float(md["x_m"]), float(md["y_m"]), float(md["depth_mm"]) * 1e-3, float(md.get("yaw_deg", 0.0)))
+        except (KeyError, TypeError, ValueError) as err:
+            raise InputError(path, "metadata.table_origin",
+                             f"x_m, y_m and depth_mm as numbers, depth_mm >= 0, yaw_deg optional ({err})") from err
+
+
+def centre_of_pressure(df: pd.DataFrame, origin: TableOrigin, min_fz_N: float = DEFAULT_MIN_FZ_N
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Where the normal load acts, sample by sample, in the section's frame (m).
+
+    The table measures the forces ``(Fx, Fy, -Fz)`` (z up; ``fz_N`` is the block's push, positive)
+    and their moments about the origin, which lies ``depth`` below the contact. With the force
+    applied at ``r = (rx, ry, depth)`` from the origin, ``My = depth Fx + rx Fz`` and
+    ``Mx = -ry Fz - depth Fy``, so ``rx = (My - depth Fx) / Fz`` and ``ry = -(Mx + depth Fy) / Fz``
+    (the channels first turned from the table's axes into the drag line's by ``yaw_deg``).
+    NaN where ``fz_N`` is under ``min_fz_N`` (an unloaded block has no centre of pressure).
+
+    Returns
+    -------
+    x_cp_m, y_cp_m : ndarray
+    """
+    for col in ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m"):
+        if col not in df.columns:
+            raise ValueError(f"a centre of pressure needs the column {col!r}")
+    c, s = math.cos(math.radians(origin.yaw_deg)), math.sin(math.radians(origin.yaw_deg))
+    fxm, fym = df["fx_N"].to_numpy(dtype=float), df["fy_N"].to_numpy(dtype=float)
+    mxm, mym = df["mx_N_m"].to_numpy(dtype=float), df["my_N_m"].to_numpy(dtype=float)
+    fx, fy = c * fxm - s * fym, s * fxm + c * fym
+    mx, my = c * mxm - s * mym, s * mxm + c * mym
+    fz = df["fz_N"].to_numpy(dtype=float)
+    loaded = fz >= min_fz_N
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rx = np.where(loaded, (my - origin.depth_m * fx) / fz, np.nan)
+        ry = np.where(loaded, -(mx + origin.depth_m * fy) / fz, np.nan)
+    return origin.x_m + rx, origin.y_m + ry
 
 
 def sliding_window(df: pd.DataFrame, *, min_fz_N: float = DEFAULT_MIN_FZ_N,

@@ -85,6 +85,7 @@ def estimate_conditions(runs: pd.DataFrame, temperatures: pd.DataFrame, areas: p
     if sel.empty:
         raise ValueError(f"no drag run on {surface} at {displacement_mm:g} mm and {speed_m_min:g} m/min")
     fz = float(sel["fz_mean_N"].mean())
+    cop = sel["cop_offset_mm"].dropna() if "cop_offset_mm" in sel.columns else pd.Series(dtype=float)
     area = contact_area_at(areas, displacement_mm)
     if temperature_source == "reference":
         if reference_C is None or not math.isfinite(reference_C):
@@ -99,7 +100,8 @@ def estimate_conditions(runs: pd.DataFrame, temperatures: pd.DataFrame, areas: p
         temperature = float(t.mean())
     return {"surface": surface, "displacement_mm": float(displacement_mm), "speed_m_min": float(speed_m_min),
             "speed_m_s": float(speed_m_min) / 60.0, "fz_N": fz, "contact_area_m2": area, "sigma0_Pa": fz / area,
-            "temperature_C": temperature, "temperature_source": temperature_source, "runs": sel["run"].tolist()}
+            "temperature_C": temperature, "temperature_source": temperature_source, "runs": sel["run"].tolist(),
+            "cop_offset_mm": float(cop.mean()) if cop.size else None}
 
 
 def estimate_column(estimator: str, rubber_model: str) -> str:

@@ -155,3 +155,29 @@ class TiltedFace:
         taken as the load over the aligned imprint's area, and on the contact's temperature rise under
         the same face-average temperature."""
         return self.fraction(displacement_m, 0.0) / self.fraction(displacement_m, edge_drop_m)
+
+    def pressure_centre(self, displacement_m: float, edge_drop_m: float, n_grid: int = 801) -> float:
+        """Centre of the Winkler pressure along the drag, as a share of the half-length ``L / 2``.
+
+        The pressure at ``(s, t)`` is proportional to the interference ``g(s) - G(max(s^2, t^2))``
+        where positive (``g`` as in the module docstring). Positive for a positive edge drop (the
+        leading edge touching, the centre of pressure ahead of the block centre), 0 for the aligned
+        face, odd in the edge drop; it tends to 1 as the contact shrinks onto the leading edge.
+        This is what the force table's moments measure (:func:`roadtex.friction.force_table.centre_of_pressure`).
+        """
+        d, e = float(displacement_m), float(edge_drop_m)
+        if not (math.isfinite(d) and d > 0 and math.isfinite(e)):
+            raise ValueError(f"a centre of pressure needs a positive displacement and a finite edge drop, got "
+                             f"{displacement_m!r}, {edge_drop_m!r}")
+        if not (isinstance(n_grid, int) and n_grid >= 50):
+            raise ValueError(f"n_grid must be an integer >= 50, got {n_grid!r}")
+        key = ("centre", round(d, 12), round(e, 12), n_grid)
+        if key not in self._cache:
+            s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
+            t = (np.arange(n_grid // 2) + 0.5) / (n_grid // 2)  # the face is symmetric across the drag
+            m = float(np.min(self._gap_centre - 0.5 * abs(e) * self._s))
+            g = d + m + 0.5 * abs(e) * s
+            gap = self.gap_of_rank(np.maximum(s[:, None] ** 2, t[None, :] ** 2))
+            p = np.clip(g[:, None] - gap, 0.0, None).sum(axis=1)
+            self._cache[key] = float(np.sum(s * p) / np.sum(p))
+        return 0.0 if e == 0 else math.copysign(self._cache[key], e)

@@ -31,6 +31,7 @@ from roadtex.diagnosis.micro import MicroRecord, ShiftTable
 from roadtex.diagnosis.micro_records import fine_nodes, pressure_nodes
 from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
+from roadtex.friction.force_table import TableOrigin
 from roadtex.friction.scan import DRAG_STEP_M
 from roadtex.friction.tilted_face import TiltedFace
 from roadtex.site.instruments import force_table as ft
@@ -52,7 +53,8 @@ TRIAL_DIAGNOSIS = {
                  "max_mu": 2.0},
     "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
     "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
-                        "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5},
+                        "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5,
+                        "cop_check_factor": 1.5, "cop_check_slack_mm": 0.25},
 }
 
 
@@ -156,7 +158,7 @@ class MicroTrial:
             for v in self.speeds_m_min:
                 rng = np.random.default_rng([seed, int(round(d * 1e6)), int(round(v * 1e3))])
                 res = ft.simulate_drag(measured_load, v, rng)
-                logs.append(DragLog(f"d{d}_v{v}", res.log, self.line.surface, d * 1e3, v, 1))
+                logs.append(DragLog(f"d{d}_v{v}", res.log, self.line.surface, d * 1e3, v, 1, self.table_origin))
                 temps[v] = (res.T_before_C, res.T_after_C)
                 # The adhesion term the run's sliding contact saw, at its own temperatures (truth).
                 moving = res.truth["stuck"].to_numpy() == 0
@@ -187,10 +189,20 @@ class MicroTrial:
                     base = model_load.mu(x, lv)
                     pressure = ShiftTable(pressure_nodes(contact_cfg),
                                           np.vstack([pl.mu(x, lv) / base for pl in pressure_loads]))
-                fz = float(summary.loc[np.isclose(summary["speed_m_min"], v), "fz_mean_N"].mean())
+                at_v = summary[np.isclose(summary["speed_m_min"], v)]
+                fz = float(at_v["fz_mean_N"].mean())
+                cop = float(at_v["cop_offset_mm"].mean()) * 1e-3 / (0.5 * self.spec.block_length_m)
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
-                                           T_before, T_after, fine, pressure, None if pressure is None else face, fz))
+                                           T_before, T_after, fine, pressure, None if pressure is None else face, fz,
+                                           cop if math.isfinite(cop) else None))
         return records, {"adhesion": truth_adhesion}
+
+    @property
+    def table_origin(self) -> TableOrigin:
+        """The force table's origin as the campaign states it (micro_campaign.drag_entry): the middle of
+        the drag line, the table's depth, its yaw not declared."""
+        line = self.line
+        return TableOrigin(0.5 * (line.x_start_m + line.x_end_m), line.y_m, self.spec.table_depth_m, 0.0)
 
     @property
     def face(self) -> TiltedFace:

@@ -40,7 +40,9 @@ NAMING = {
     "adhesion": ("micro", "adhesion", "mu", "adhesion_mu"),
     "partial_contact": ("micro", "partial_contact", "edge_drop_mm", "edge_drop_mm"),
 }
-#: Effects whose diagnosis finds the size only (a tilt of either edge gives the same friction residual).
+#: Effects whose diagnosis finds the size only (a tilt of either edge gives the same friction residual),
+#: unless the verdict says where its sign came from (``params["sign_from"]``: the force table's centre of
+#: pressure).
 SIZE_ONLY = {"partial_contact"}
 #: Causes the virtual world always has, whatever its configured effects (see the module notes).
 INHERENT = {"fine_texture": "the bench's friction truth is computed on a surface finer than the laser resolves",
@@ -135,8 +137,11 @@ def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> 
                 explained.add(i)
                 true = e.get(true_key)
                 note = None
-                if name in SIZE_ONLY and isinstance(true, (int, float)):
+                signed = bool((v.get("params") or {}).get("sign_from"))
+                if name in SIZE_ONLY and isinstance(true, (int, float)) and not signed:
                     true, note = abs(true), "size only: the residual does not tell which edge"
+                elif name in SIZE_ONLY and signed:
+                    note = f"sign from the {v['params']['sign_from']}"
                 rows.append({"stage": stage, "channel": ch, "effect": name, "candidate": v["name"],
                              "verdict": "found", "round": v["round"], "true_value": true,
                              "found_value": _found(v, found_key), "note": note})

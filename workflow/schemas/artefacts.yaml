@@ -335,6 +335,8 @@ artefacts:
       fz_mean_N: {finite: true, min: 0}
       mu_steady: {finite: true, min: 0, max: 5}
       mu_peak: {finite: true, min: 0, max: 10}
+      # the block is 32 mm long: its centre of pressure lies within half of it
+      cop_offset_mm: {min: -16, max: 16}
   - path: results/friction/experiment/*/positions.parquet
     kind: parquet
     units: true

@@ -817,6 +817,8 @@ properties:
               pressure_step_decades: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Step of the pressure table in decades (log-linear between steps; each one estimate per run). The table starts one step below 1."}
               load_check_factor: {type: number, minimum: 1, default: 1.5, description: "A fitted edge drop is refused when it exceeds this factor times (plus load_check_slack_mm) the edge drop the measured loads imply: the load over the displacements follows the face's contact law (Winkler), and a tilt takes load at small displacements (the smallest over the surfaces with loads at two displacements or more; a rough surface's form takes contact like a tilt). The friction fits run 8-25 % high on the bench trials."}
               load_check_slack_mm: {type: number, minimum: 0, default: 0.5, description: "Slack of the load check, mm (the loads' own scatter and a flat block's slope)."}
+              cop_check_factor: {type: number, minimum: 1, default: 1.5, description: "With the force table's origin in the campaign (drag runs' table_origin), a fitted edge drop is refused when it exceeds this factor times (plus cop_check_slack_mm) the size of the edge drop the runs' centres of pressure imply (their offset from the block centre against the face's Winkler pressure centre, TiltedFace.pressure_centre; the smallest over the surfaces). The centre of pressure also gives the tilt's sign."}
+              cop_check_slack_mm: {type: number, minimum: 0, default: 0.25, description: "Slack of the centre-of-pressure check, mm (moment noise and offsets, the surface's own form under the block)."}
 
 $defs:
   trailer:

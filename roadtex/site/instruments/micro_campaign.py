@@ -502,6 +502,10 @@ def drag_entry(spec: MicroCampaignSpec, run: ft.DragRun, line: ft.DragLine) -> d
             "sample_rate_Hz": float(spec.drag.sample_rate_Hz), **_block_metadata(spec),
             "drag_line": {"x_start_m": _m(line.x_start_m), "x_end_m": _m(line.x_end_m), "y_m": _m(line.y_m)},
             "ambient_C": float(spec.drag.ambient_C), "dwell_s": float(spec.drag.dwell_s),
+            # Where the table's moments are about, as a lab states it: the nominal mounting, so the
+            # table's small yaw (an instrument imperfection) is not declared.
+            "table_origin": {"x_m": _m(0.5 * (line.x_start_m + line.x_end_m)), "y_m": _m(line.y_m),
+                             "depth_mm": _mm(spec.drag.table_depth_m), "yaw_deg": 0.0},
             "model": "roadtex virtual six-component force table under a CNC tool holder",
         },
     }
