@@ -330,3 +330,24 @@ def test_a_tilt_the_centre_of_pressure_does_not_show_is_refused():
     assert "partial_contact" not in [v["name"] for v in report["accepted"]]
     verdict = next(v for v in report["rounds"] if v["name"] == "partial_contact" and v["round"] == 0)
     assert "centres of pressure measured on the force table allow" in verdict["reason"]
+
+
+def test_a_held_out_run_beyond_the_estimate_s_table_is_not_judged_on_a_clamped_value():
+    from roadtex.diagnosis.engine import _score
+
+    cases = micro.micro_cases(_records(), CFG, MODEL)
+    cand = micro.LossScale()
+    # the master curve moved 10 decades: far beyond the records' +-3 decade tables
+    far = {"loss_scale": 1.0, "master_shift_decades": 10.0, "loss_slope": 0.0, "log10_reference_speed_m_s": -2.0}
+    with pytest.raises(ValueError, match="beyond the table"):
+        cand.apply(cases[0], far)
+
+    class Fixed(micro.LossScale):
+        def fit(self, train):
+            return far
+
+    train = [c for c in cases if c.training]
+    held = [c for c in cases if not c.training]
+    before = np.array([c.error_pct() for c in held])
+    v = _score(Fixed(), train, held, before, 2.33, 0.2)
+    assert not v.passed and v.reason.startswith("not fitted") and "beyond the table" in v.reason

@@ -561,16 +561,17 @@ def _reach(cand: Candidate, train, held, before) -> float | None:
     """The largest mean |change| of the held-out errors over ``cand.reach`` (see :meth:`Candidate.reach`)."""
     try:
         probes = cand.reach(train)
-        if not probes:
-            return None
-        changes = []
-        for params in probes:
-            after = heldout_errors(held, [cand.apply(c, params) for c in held])
-            d = np.abs(after - before)
-            if np.isfinite(d).any():
-                changes.append(float(np.nanmean(d)))
     except ValueError:
         return None
+    changes = []
+    for params in probes or []:
+        try:
+            after = heldout_errors(held, [cand.apply(c, params) for c in held])
+        except ValueError:
+            continue  # this edge cannot be evaluated (an estimate's table does not reach it)
+        d = np.abs(after - before)
+        if np.isfinite(d).any():
+            changes.append(float(np.nanmean(d)))
     return max(changes) if changes else None
 
 

@@ -419,7 +419,24 @@ class _MicroCandidate(Candidate):
     def state_change(self, case: Case, params: Mapping) -> dict:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def _clamped(self, case, params) -> str | None:
+        # The estimate is tabulated at master-curve shifts of a finite range; beyond it the table holds
+        # its end value, so a prediction there is not the estimate's.
+        state = {**case.meta["state"], **self.state_change(case, params)}
+        _, d = _shifts(case, state)
+        table = case.meta["record"].table
+        if table.clamped(d):
+            return (f"needs the estimate at master-curve shifts {float(np.min(d)):.2f}..{float(np.max(d)):.2f} "
+                    f"decades (case {case.case_id}), beyond the table's {table.delta[0]:g}..{table.delta[-1]:g}: "
+                    "not evaluated (widen diagnosis.micro.shift_range_decades)")
+        return None
+
     def apply(self, case, params):
+        # A held-out case the table does not cover is not judged on a clamped value: the engine
+        # reports the candidate as not evaluated.
+        why = self._clamped(case, params)
+        if why is not None:
+            raise ValueError(why)
         return predict(case, {**case.meta["state"], **self.state_change(case, params)})
 
     def update(self, case, params):
@@ -427,16 +444,10 @@ class _MicroCandidate(Candidate):
         return dataclasses.replace(case, predicted=predict(case, state), meta={**case.meta, "state": state})
 
     def check(self, cases, params):
-        # The estimate is tabulated at master-curve shifts of a finite range; beyond it the table holds
-        # its end value, so a prediction there is not the estimate's.
         for c in cases:
-            state = {**c.meta["state"], **self.state_change(c, params)}
-            _, d = _shifts(c, state)
-            table = c.meta["record"].table
-            if table.clamped(d):
-                return (f"needs the estimate at master-curve shifts {float(np.min(d)):.2f}..{float(np.max(d)):.2f} "
-                        f"decades (case {c.case_id}), beyond the table's {table.delta[0]:g}..{table.delta[-1]:g}: "
-                        "not evaluated (widen diagnosis.micro.shift_range_decades)")
+            why = self._clamped(c, params)
+            if why is not None:
+                return why
         return self.own_check(cases, params)
 
     def own_check(self, cases, params) -> str | None:

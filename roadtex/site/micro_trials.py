@@ -85,13 +85,15 @@ class MicroTrial:
         self._loads: dict = {}
 
     def _loaded(self, spec: ft.DragTestSpec, d: float) -> ft.LoadedDrag:
-        # Tg and the warm-up deficit shape the friction table, the tilt the contact; every other effect is
-        # a run-time field.
-        key = (spec.rubber_Tg_C, spec.warmup_deficit_K, spec.edge_drop_m, d)
+        # An effect on a field the contact or the friction table is built from (Tg, the warm-up deficit,
+        # the tilt) needs its own loaded surface; run-time fields are applied to a shared one.
+        shaping = tuple(sorted((f.name, getattr(spec, f.name)) for f in dataclasses.fields(spec)
+                               if f.name not in ft.RUN_TIME_FIELDS
+                               and getattr(spec, f.name) != getattr(self.spec, f.name)))
+        key = (shaping, d)
         if key not in self._loads:
-            shaping = dataclasses.replace(self.spec, rubber_Tg_C=spec.rubber_Tg_C,
-                                          warmup_deficit_K=spec.warmup_deficit_K, edge_drop_m=spec.edge_drop_m)
-            self._loads[key] = dataclasses.replace(self._surface, spec=shaping).loaded(d)
+            built = dataclasses.replace(self.spec, **dict(shaping))
+            self._loads[key] = dataclasses.replace(self._surface, spec=built).loaded(d)
         return self._loads[key].with_run_spec(spec)
 
     def _model_surface(self, resolved_m: float | None, extension: PsdExtension | None = None) -> ft.DragSurface:
