@@ -83,7 +83,7 @@ def draw_case(k: int, model_tg_C: float) -> dict:
     if kind == "rubber_tg":
         effects.append({"name": "rubber_tg", "tg_C": model_tg_C + float(rng.uniform(10, 20))})
     if kind == "partial_contact":
-        # Either edge: the friction residual tells the size only.
+        # Either edge: the friction residual tells the size, the force table's centre of pressure the edge.
         effects.append({"name": "partial_contact", "edge_drop_mm": float(rng.choice([-1.0, 1.0])
                                                                          * rng.uniform(*CONTACT_EDGE_DROP_MM))})
     return {"case": k, "kind": kind, "effects": effects, "seed": int(rng.integers(1 << 31))}
@@ -122,8 +122,10 @@ def run_case(trial: MicroTrial, case: dict, contact: MicroTrial | None = None) -
             row["warmup_length_mm"] = v["params"]["warmup_length_mm"]
             errors.append(abs(v["params"]["warmup_length_mm"] / true - 1.0))
         if v["name"] == "partial_contact":
-            true = abs(next(e["edge_drop_mm"] for e in case["effects"] if e["name"] == "partial_contact")) \
+            true = next(e["edge_drop_mm"] for e in case["effects"] if e["name"] == "partial_contact") \
                 if case["kind"] == "partial_contact" else float("nan")
+            if not v["params"].get("sign_from"):  # size only
+                true = abs(true)
             row["edge_drop_mm"] = v["params"]["edge_drop_mm"]
             errors.append(abs(v["params"]["edge_drop_mm"] / true - 1.0))
         if v["name"] == "adhesion":

@@ -257,3 +257,10 @@ def test_a_cause_the_runs_cannot_show_is_reported_not_observable():
     assert "not observable" not in v["strong"]["reason"]
     assert v["unbounded"]["reach_pct"] is None and v["unbounded"]["observable"] is None
     assert out["accepted"] == []
+
+
+def test_a_cause_that_gains_is_observable_whatever_its_range():
+    out = run(lambda p, dt: 1.08 * p)
+    gain = next(r for r in out["rounds"] if r["name"] == "sensor_gain" and r["round"] == 0)
+    assert gain["passed"] and gain["observable"] is True
+    assert gain["reach_pct"] >= gain["mean_gain_pct"] > 0.2

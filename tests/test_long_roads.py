@@ -97,7 +97,7 @@ def test_tiled_radial_psd_keeps_parseval_and_the_level(window):
     d = 0.01
     z = _field(5, (2000, 100), d, band=(4.0, 40.0))
     q, c, info = area_psd_radial(z, d, window=window, spacing="linear", tile_length=3.0)
-    assert info["tiles"] == 7 and info["tile_nx"] == 300
+    assert info["tiles"] == 7 and info["tile_nx"] == 301  # 19.99 m in tiles of 3 m
     # Parseval per tile: the pixel sum is each tile's window-corrected variance
     assert info["pixel_sum_m2"] == pytest.approx(info["h_rms2_m2"], rel=0.06 if window else 1e-9)
     assert TWO_PI * np.trapezoid(q * c, q) == pytest.approx(info["h_rms2_m2"], rel=0.08)
@@ -113,7 +113,7 @@ def test_tiled_radial_psd_keeps_parseval_and_the_level(window):
 def test_tiled_radial_psd_rejects_bad_tiles():
     z = _field(6, (600, 40), 0.01)
     z[0:60] = np.nan  # 10 % of the map, all of it in the first tile
-    with pytest.raises(ValueError, match="tile at rows 0..99"):
+    with pytest.raises(ValueError, match="tile at rows 0..100"):
         area_psd_radial(z, 0.01, tile_length=1.0, max_missing_fraction=0.2)
     with pytest.raises(ValueError, match="tile_length must be positive"):
         area_psd_radial(_field(6, (600, 40), 0.01), 0.01, tile_length=-1.0)
@@ -128,7 +128,13 @@ def test_road_metrics_report_the_tiles():
     _, psd2d, m = road_metrics(grid, {**cfg, "radial_tile_length_m": 2.0}, {"speed_kmh": 80.0, "max_gap_mm": 20})
     assert m["psd2d_tiles"] == 4 and m["psd2d_tile_length_m"] == pytest.approx(2.0)
     _, _, m_whole = road_metrics(grid, {**cfg, "radial_tile_length_m": None}, {"speed_kmh": 80.0, "max_gap_mm": 20})
-    assert m_whole["psd2d_tiles"] == 1 and m_whole["psd2d_tile_length_m"] == pytest.approx(grid.z.shape[0] * d)
+    assert m_whole["psd2d_tiles"] == 1 and m_whole["psd2d_tile_length_m"] == pytest.approx(grid.length)
+    # a road exactly two tiles long is cut into two (lengths are spans of nodes)
+    exact = RoadGrid(_field(7, (801, 60), d), d, d, meta={"section": "long", "source": "test"})
+    _, _, m2 = road_metrics(exact, {**cfg, "radial_tile_length_m": 2.0}, {"speed_kmh": 80.0, "max_gap_mm": 20})
+    assert m2["psd2d_tiles"] == 2
+    _, _, m1 = road_metrics(exact, {**cfg, "radial_tile_length_m": 4.0}, {"speed_kmh": 80.0, "max_gap_mm": 20})
+    assert m1["psd2d_tiles"] == 1
     assert len(psd2d) > 10
 
 

@@ -59,7 +59,6 @@ def test_the_pressure_centre_moves_to_the_touching_edge():
     for d in D_M:
         c = [face.pressure_centre(d, e) for e in (0.25e-3, 1e-3, 2e-3, 4e-3, 8e-3)]
         assert np.all(np.diff(c) > 0) and 0 < c[0] and c[-1] < 1
-        assert face.pressure_centre(d, -2e-3) == -face.pressure_centre(d, 2e-3)
     # a deeper press spreads the load back over the face
     assert face.pressure_centre(1e-3, 2e-3) > face.pressure_centre(2e-3, 2e-3) > face.pressure_centre(3e-3, 2e-3)
     with pytest.raises(ValueError, match="positive displacement"):

@@ -275,11 +275,26 @@ class LinearisedRefit(Candidate):
         return ("unphysical: " + "; ".join(out)) if out else None
 
     def reach(self, cases):
-        # Each bounded coefficient at either end of its credible range, the others at 0.
-        if not self.bounds:
+        # Each bounded coefficient at either end of its credible range, the others at 0; with several,
+        # also all at their lower and all at their upper ends, and the training fit's direction stretched
+        # to the bounds (one coefficient at a time understates what many terms together can do).
+        bounded = [p for p in self.parameters if p in self.bounds]
+        if not bounded:
             return None
         zero = dict.fromkeys(self.parameters, 0.0)
-        return [{**zero, p: float(v)} for p, ends in self.bounds.items() if p in zero for v in ends]
+        probes = [{**zero, p: float(v)} for p in bounded for v in self.bounds[p]]
+        if len(bounded) > 1:
+            probes += [{**zero, **{p: float(self.bounds[p][k]) for p in bounded}} for k in (0, 1)]
+            try:
+                fitted = self.fit(cases)
+            except ValueError:
+                return probes
+            a = np.array([fitted[p] for p in bounded])
+            limits = [(self.bounds[p][1] if v > 0 else self.bounds[p][0]) / v for p, v in zip(bounded, a) if v != 0]
+            scale = min((t for t in limits if t > 0), default=None)
+            if scale is not None and math.isfinite(scale):
+                probes.append({**zero, **{p: float(scale * v) for p, v in zip(bounded, a)}})
+        return probes
 
     def _design(self, case):
         try:
@@ -546,6 +561,9 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
     significant = mean > min_gain_pct and mean > z * se
     passed = significant and implausible is None
     reach_pct = _reach(cand, train, held, before)
+    if reach_pct is not None or mean > min_gain_pct:
+        # What the fit itself gained is within reach too: a cause that gains is observable.
+        reach_pct = max(reach_pct or 0.0, abs(mean))
     observable = None if reach_pct is None else bool(reach_pct > min_gain_pct)
     reason = (f"held-out gain {mean:.3g} +- {se:.2g} points" +
               ("" if significant else f" (needs > {min_gain_pct:g} and > {z:g} standard errors)") +

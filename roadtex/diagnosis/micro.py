@@ -558,8 +558,8 @@ class RubberWarmup(_MicroCandidate):
         return {"warmup_length_m": params["warmup_length_mm"] * 1e-3}
 
     def reach(self, cases):
-        # The longest warm-up keeps the first frame's temperature over most of the run: the largest effect.
-        return [{"warmup_length_mm": math.exp(float(self.grid[-1])) * 1e3}]
+        # Both ends: which one changes the prediction most depends on the temperature the estimate took.
+        return [{"warmup_length_mm": math.exp(float(v)) * 1e3} for v in (self.grid[0], self.grid[-1])]
 
     def fit(self, cases):
         r = _grid_fit(cases, self.grid,
@@ -735,6 +735,17 @@ class PartialContact(_MicroCandidate):
             return None
         return [{"edge_drop_mm": float(self.grid[-1])}]
 
+    def _clamped(self, case, params):
+        why = super()._clamped(case, params)
+        if why is None and case.meta["record"].pressure is not None:
+            p = math.log10(_contact_ratio(case, self.state_change(case, params)))
+            table = case.meta["record"].pressure
+            if table.clamped(p):
+                why = (f"needs the estimate at {10.0 ** p:.3g} times its pressure (case {case.case_id}), beyond the "
+                       f"pressure table's {10.0 ** table.delta[-1]:.3g}: not evaluated (widen "
+                       "diagnosis.micro.partial_contact.max_pressure_factor)")
+        return why
+
     def fit(self, cases):
         if any(c.meta["record"].face is None or c.meta["record"].pressure is None for c in cases):
             raise ValueError("the records carry no contact law or pressure table")
@@ -745,9 +756,11 @@ class PartialContact(_MicroCandidate):
                "contact_ratio": {f"{d:g}mm": v for d, v in sorted(ratios.items())}}
         e_cop, source = self.cop_edge_drop_mm(cases)
         if e_cop is not None:
-            # The friction residual gives the tilt's size; the centre of pressure, which edge touches.
-            out.update(edge_drop_mm=math.copysign(r["value"], e_cop) if e_cop else r["value"], edge_drop_cop_mm=e_cop,
-                       edge_drop_cop_source=source, sign_from="centre of pressure" if e_cop else None)
+            out.update(edge_drop_cop_mm=e_cop, edge_drop_cop_source=source, sign_from=None)
+            # The friction residual gives the tilt's size; the centre of pressure, which edge touches, once
+            # it is beyond what the block's shear under the friction and the table's offsets move it.
+            if abs(e_cop) > self.cop_slack_mm:
+                out.update(edge_drop_mm=math.copysign(r["value"], e_cop), sign_from="centre of pressure")
         return out
 
     def own_check(self, cases, params):
@@ -771,13 +784,6 @@ class PartialContact(_MicroCandidate):
         if size > allowed:
             return (f"the measured loads allow an edge drop of {bound:.3g} mm ({source}; up to {allowed:.3g} mm), "
                     f"not {size:.3g} mm: the residual's trend with the displacement is not a tilt")
-        for c in cases:
-            p = math.log10(_contact_ratio(c, self.state_change(c, params)))
-            table = c.meta["record"].pressure
-            if table.clamped(p):
-                return (f"needs the estimate at {10.0 ** p:.3g} times its pressure (case {c.case_id}), beyond the "
-                        f"pressure table's {10.0 ** table.delta[-1]:.3g}: not evaluated (widen "
-                        "diagnosis.micro.partial_contact.max_pressure_factor)")
         return None
 
 

@@ -73,8 +73,8 @@ def run_summary(runs: Sequence[DragLog], min_fz_N: float = force_table.DEFAULT_M
         cop, cop_sd = float("nan"), float("nan")
         if r.table_origin is not None:
             # Offset of the centre of pressure from the block centre as the CNC reads it, in steady
-            # sliding (it includes the drive's deflection under the friction force, Fx / k, which is
-            # a few hundredths of a millimetre against the millimetres of a tilt).
+            # sliding: it includes the block's shear under the friction force (the face lags the
+            # holder, 0.3-1 mm on the virtual bench) beside a tilt's millimetres.
             x_cp, _ = force_table.centre_of_pressure(r.df, r.table_origin, min_fz_N=min_fz_N)
             u = (x_cp - x)[w.mask_slice]
             u = u[np.isfinite(u)]

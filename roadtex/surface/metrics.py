@@ -41,7 +41,7 @@ def detrended_rms(z: np.ndarray, dx: float, dy: float) -> float:
         r = zb[ok] - (coef[0] + coef[1] * ((ix + block.start) * dx - xc) + coef[2] * y[iy])
         sq += float(r @ r)
         n += r.size
-    return float(np.sqrt(sq / n))
+    return float(np.sqrt(sq / n)) if n else float("nan")
 
 
 def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
@@ -134,7 +134,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         "iri_short_profile": bool(grid.length < iri_mod.GOLDEN_CAR.init_length_m),
         "h_rms_2d_mm": float(np.sqrt(info2["h_rms2_m2"]) * 1e3),
         "psd2d_tiles": info2["tiles"],
-        "psd2d_tile_length_m": info2["tile_nx"] * grid.dx,
+        "psd2d_tile_length_m": (info2["tile_nx"] - 1) * grid.dx,
         "psd2d_filled_fraction": n_filled / grid.z.size,
     }
     return (pd.DataFrame({"n_cpm": n, "gd_m3": g}), pd.DataFrame({"q_radpm": q, "c_m4": c}), metrics)

@@ -439,7 +439,8 @@ def area_psd_radial(
         ``pixel_sum_m2`` (``sum(C_map) dqx dqy`` over the whole FFT grid),
         ``q_edges_radpm``, ``counts`` (pixels per returned bin),
         ``q_max_radpm``, ``missing_fraction``, ``dq_radpm`` = (dqx, dqy),
-        ``tiles`` and ``tile_nx`` (pixels per tile along axis 0). With several
+        ``tiles`` and ``tile_nx`` (pixels per tile along axis 0; the tile's
+        length is ``(tile_nx - 1) dx``). With several
         tiles ``h_rms2_m2`` and ``pixel_sum_m2`` are means over the tiles
         (weighted by their valid pixels for the first) and ``counts`` are
         per tile.
@@ -500,15 +501,17 @@ def area_psd_radial(
             f"{max_missing_fraction:.1%}; filling that many holes with a plane would distort the spectrum"
         )
 
-    if tile_length is None or tile_length >= nx * dx:
+    # Lengths are spans of nodes: a map of nx rows is (nx - 1) dx long, a tile of length L holds
+    # L / dx + 1 rows, so a road exactly k tiles long is cut into k tiles.
+    if tile_length is not None and not tile_length > 0:
+        raise ValueError(f"tile_length must be positive, got {tile_length}")
+    if tile_length is None or tile_length >= (nx - 1) * dx * (1.0 - 1e-9):
         tile_nx = nx
     else:
-        if not tile_length > 0:
-            raise ValueError(f"tile_length must be positive, got {tile_length}")
-        tile_nx = int(round(tile_length / dx))
+        tile_nx = int(round(tile_length / dx)) + 1
         if tile_nx < MIN_SEGMENT_SAMPLES:
             raise ValueError(f"tiles of {tile_nx} pixels are too short (need >= {MIN_SEGMENT_SAMPLES})")
-    n_tiles = int(np.ceil(nx / tile_nx))
+    n_tiles = 1 if tile_nx >= nx else int(np.ceil((nx - 1) / (tile_nx - 1) - 1e-9))
     starts = np.round(np.linspace(0, nx - tile_nx, n_tiles)).astype(int)
 
     dqx = _TWO_PI / (tile_nx * dx)

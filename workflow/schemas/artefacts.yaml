@@ -335,8 +335,9 @@ artefacts:
       fz_mean_N: {finite: true, min: 0}
       mu_steady: {finite: true, min: 0, max: 5}
       mu_peak: {finite: true, min: 0, max: 10}
-      # the block is 32 mm long: its centre of pressure lies within half of it
-      cop_offset_mm: {min: -16, max: 16}
+      # the block is 32 mm long: its centre of pressure lies within half of it (the test campaign
+      # states the table's origin, so the column must have values)
+      cop_offset_mm: {min: -16, max: 16, min_finite_fraction: 1.0}
   - path: results/friction/experiment/*/positions.parquet
     kind: parquet
     units: true
