@@ -5,7 +5,8 @@ Usage (from the repository root)::
 
     .venv/bin/python bench/long_road_bench.py [lengths_m ...]
 
-For each length (default 5 10 25 50 100 m) the workflow runs a profilometer-only campaign whose
+For each length (default 5 10 25 50 100 m; rows of lengths measured before and not
+given again are kept in the CSV) the workflow runs a profilometer-only campaign whose
 quarter-car track is that long and 0.5 m wide, at 1 mm, through the road import, the subsampling
 to 5/10/15 mm, the metrics, the OpenCRG export, the figures and a quarter-car run at 5 km/h with
 the standard tyre (the half and double tyres too on the 10 m road). Each job's wall time and peak
@@ -108,6 +109,11 @@ def main(argv: list[str]) -> pd.DataFrame:
     df = pd.concat(frames, ignore_index=True)
     out = REPO / "results" / "benchmarks" / "long_road_benchmark.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
+    if out.exists():
+        # Lengths measured before and not re-run now keep their rows (the plot shows them all).
+        old = pd.read_csv(out)
+        df = pd.concat([old[~old["length_m"].isin(lengths)], df], ignore_index=True).sort_values(
+            ["length_m", "rule", "job"], ignore_index=True)
     df.to_csv(out, index=False)
     plot(df, REPO / "docs" / "figures" / "long_road_benchmark.png")
     summary = df.pivot_table(index="rule", columns="length_m", values=["wall_s", "max_rss_MB"], aggfunc="max")

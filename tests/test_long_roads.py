@@ -165,3 +165,14 @@ def test_plot_road_draws_a_long_grid_from_block_means(tmp_path, tiny_blocks):
 
     with Image.open(out) as im:
         assert im.size[0] >= 1000 and im.size[1] >= 700
+
+
+@pytest.mark.parametrize("shape, block", [((1001, 7), 12), ((1000, 7), 10), ((5, 3), 12), ((37,), 4)])
+def test_block_maxima_slab_by_slab_are_the_whole_grid_s(tiny_blocks, shape, block):
+    from roadtex.vehicle.road_surface import _block_max_axis0
+
+    z = np.random.default_rng(9).normal(size=shape)
+    n = shape[0]
+    nb = max(1, -(-(n - 1) // block))
+    expected = np.array([z[b * block: min(n, (b + 1) * block + 1)].max(axis=0) for b in range(nb)])
+    np.testing.assert_array_equal(_block_max_axis0(z, block), expected)

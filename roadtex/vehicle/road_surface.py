@@ -45,6 +45,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from roadtex.surface import chunks
 from roadtex.surface.grid import RoadGrid
 
 DEFAULT_MU = 1.0
@@ -96,13 +97,25 @@ def _box_average_axis0(z: np.ndarray, step: float, length: float) -> np.ndarray:
 
 
 def _block_max_axis0(z: np.ndarray, block: int) -> np.ndarray:
-    """Maximum of ``z`` over node blocks ``b*block .. (b+1)*block`` (inclusive) along axis 0."""
+    """Maximum of ``z`` over node blocks ``b*block .. (b+1)*block`` (inclusive) along axis 0.
+
+    Slab by slab of blocks (at most :data:`roadtex.surface.chunks.CHUNK_CELLS` nodes each), so a
+    long road is never copied whole; the maxima are exact, whatever the slabs.
+    """
     n = z.shape[0]
+    rest = z.shape[1:]
     nb = max(1, -(-(n - 1) // block))
-    padded = np.full((nb * block + 1,) + z.shape[1:], -np.inf)
-    padded[:n] = z
-    body = padded[:-1].reshape((nb, block) + z.shape[1:]).max(axis=1)
-    return np.maximum(body, padded[block::block][:nb])
+    out = np.empty((nb,) + rest)
+    row_cells = max(1, int(np.prod(rest)))
+    per_slab = max(1, chunks.CHUNK_CELLS // (block * row_cells))
+    for b0 in range(0, nb, per_slab):
+        b1 = min(nb, b0 + per_slab)
+        rows = z[b0 * block: min(n, b1 * block + 1)]
+        padded = np.full(((b1 - b0) * block + 1,) + rest, -np.inf)
+        padded[: rows.shape[0]] = rows
+        body = padded[:-1].reshape((b1 - b0, block) + rest).max(axis=1)
+        out[b0:b1] = np.maximum(body, padded[block::block][: b1 - b0])
+    return out
 
 
 class _MuSections:

@@ -95,8 +95,12 @@ class SimulationSettings:
 
 
 def road_surface(grid: RoadGrid, mu=1.0) -> RoadSurface:
-    """The road of a grid as the tyre reads it; holes filled along, then across the track."""
-    z, _ = fill_holes(grid.z)
+    """The road of a grid as the tyre reads it; holes filled along, then across the track.
+
+    A grid without holes is read as it is (the surface never writes to its heights): a copy of
+    a 100 m road at 1 mm would be 400 MB more in a quarter-car run.
+    """
+    z = fill_holes(grid.z)[0] if np.isnan(grid.z).any() else grid.z
     return RoadSurface(grid.with_z(z), mu=mu)
 
 
