@@ -442,6 +442,31 @@ def test_kernel_skip_field_bounds_the_road_slope_near_each_cell():
     assert 0.0 < cells.min() and cells.max() <= 1.0
 
 
+def _skip_field_whole(z, dx, dy, r):
+    """skip_field's definition on whole fields (numpy): the slope of every cell, its running
+    maximum over r cells along x, then along y."""
+    ex = np.maximum(np.abs(z[1:, :-1] - z[:-1, :-1]), np.abs(z[1:, 1:] - z[:-1, 1:])) / dx
+    ey = np.maximum(np.abs(z[:-1, 1:] - z[:-1, :-1]), np.abs(z[1:, 1:] - z[1:, :-1])) / dy
+    slope = np.sqrt(ex * ex + ey * ey)
+    n, m = slope.shape
+    along = np.array([slope[max(i - r, 0): i + r + 1].max(axis=0) for i in range(n)])
+    both = np.array([along[:, max(j - r, 0): j + r + 1].max(axis=1) for j in range(m)]).T
+    out = np.zeros(z.shape, dtype=np.float32)
+    out[:-1, :-1] = (1.0 / np.sqrt(1.0 + both * both) * (1.0 - 1e-6)).astype(np.float32)
+    return out.ravel()
+
+
+@pytest.mark.parametrize("shape", [(201, 81), (3, 5), (6, 2), (40, 3)])
+def test_kernel_skip_field_row_by_row_is_the_whole_field_s(shape):
+    from roadtex.vehicle import tyre_kernels
+
+    z = np.random.default_rng(5).normal(0.0, 0.002, shape)
+    road = RoadSurface(RoadGrid(z, 0.001, 0.002, 0.0, 0.0))
+    zf, geo, dims = tyre_kernels.road_arrays(road)
+    np.testing.assert_array_equal(tyre_kernels.skip_field(zf, geo, dims),
+                                  _skip_field_whole(z, 0.001, 0.002, tyre_kernels.SKIP_CELLS))
+
+
 def test_skipping_the_cells_that_cannot_touch_changes_nothing(monkeypatch):
     """With a skip field that allows no skipping (every element read in every Newton
     iterate), a roll over the sinusoidal road gives bit for bit the same forces and

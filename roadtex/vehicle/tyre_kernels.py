@@ -214,31 +214,43 @@ def skip_field(zf, rg, rd):
     ``|h(p) - h(q)| <= L |p - q|`` on any segment through those cells."""
     nx, ny = rd[0], rd[1]
     inv_dx, inv_dy = rg[2], rg[3]
-    slope = np.zeros(nx * ny)
-    for i in range(nx - 1):
-        for j in range(ny - 1):
-            k = i * ny + j
-            ex = max(abs(zf[k + ny] - zf[k]), abs(zf[k + ny + 1] - zf[k + 1])) * inv_dx
-            ey = max(abs(zf[k + 1] - zf[k]), abs(zf[k + ny + 1] - zf[k + ny])) * inv_dy
-            v = math.sqrt(ex * ex + ey * ey)
-            slope[k] = v if math.isfinite(v) else np.inf
     r = SKIP_CELLS
-    tmp = np.zeros(nx * ny)
-    for i in range(nx - 1):  # running maximum along x, then along y (cells 0 .. n - 2)
-        for j in range(ny - 1):
-            acc = 0.0
-            for ii in range(max(i - r, 0), min(i + r, nx - 2) + 1):
-                acc = max(acc, slope[ii * ny + j])
-            tmp[i * ny + j] = acc
+    # The cells' slopes are kept for the 2 r + 1 rows a running maximum along x needs (a ring of
+    # rows), not for the whole road: on a 100 m road at 1 mm two full float64 fields were 800 MB.
+    m = 2 * r + 1
+    ring = np.zeros((m, ny))
+    row = np.zeros(ny)
     out = np.zeros(nx * ny, dtype=np.float32)
+    last = nx - 2  # cells 0 .. nx - 2 along x
+    for i in range(0, min(r, last) + 1):
+        _slope_row(zf, ny, inv_dx, inv_dy, i, ring[i % m])
     for i in range(nx - 1):
+        nxt = i + r
+        if i > 0 and nxt <= last:
+            _slope_row(zf, ny, inv_dx, inv_dy, nxt, ring[nxt % m])
+        for j in range(ny - 1):  # running maximum along x, then along y
+            acc = 0.0
+            for ii in range(max(i - r, 0), min(i + r, last) + 1):
+                acc = max(acc, ring[ii % m, j])
+            row[j] = acc
         for j in range(ny - 1):
             acc = 0.0
             for jj in range(max(j - r, 0), min(j + r, ny - 2) + 1):
-                acc = max(acc, tmp[i * ny + jj])
+                acc = max(acc, row[jj])
             q = 1.0 / math.sqrt(1.0 + acc * acc) * (1.0 - 1e-6)  # (float32 rounds by < 6e-8)
             out[i * ny + j] = np.float32(q) if acc < np.inf else np.float32(0.0)
     return out
+
+
+@_jit
+def _slope_row(zf, ny, inv_dx, inv_dy, i, dest):
+    """The slope bounds of the cells of row ``i`` (see :func:`skip_field`) into ``dest``."""
+    for j in range(ny - 1):
+        k = i * ny + j
+        ex = max(abs(zf[k + ny] - zf[k]), abs(zf[k + ny + 1] - zf[k + 1])) * inv_dx
+        ey = max(abs(zf[k + 1] - zf[k]), abs(zf[k + ny + 1] - zf[k + ny])) * inv_dy
+        v = math.sqrt(ex * ex + ey * ey)
+        dest[j] = v if math.isfinite(v) else np.inf
 
 
 # ----------------------------------------------------------------------------- road
