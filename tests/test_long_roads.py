@@ -176,3 +176,34 @@ def test_block_maxima_slab_by_slab_are_the_whole_grid_s(tiny_blocks, shape, bloc
     nb = max(1, -(-(n - 1) // block))
     expected = np.array([z[b * block: min(n, (b + 1) * block + 1)].max(axis=0) for b in range(nb)])
     np.testing.assert_array_equal(_block_max_axis0(z, block), expected)
+
+
+def _box_average_whole(z, step, length):
+    """The box average on the whole array at once (the definition)."""
+    half = 0.5 * length / step
+    n = z.shape[0]
+    pad = int(np.ceil(half)) + 2
+    zp = np.concatenate([np.repeat(z[:1], pad, axis=0), z, np.repeat(z[-1:], pad, axis=0)], axis=0)
+    cum = np.zeros_like(zp)
+    cum[1:] = np.cumsum(0.5 * (zp[:-1] + zp[1:]), axis=0)
+
+    def integral(off):
+        k = int(np.floor(off))
+        t = off - k
+        idx = pad + np.arange(n) + k
+        return cum[idx] + zp[idx] * t + 0.5 * (zp[idx + 1] - zp[idx]) * t * t
+
+    return (integral(half) - integral(-half)) / (2.0 * half)
+
+
+@pytest.mark.parametrize("shape", [(300, 17), (40, 3), (25,)])
+def test_box_averages_in_blocks_are_the_whole_array_s(tiny_blocks, shape):
+    from roadtex.vehicle.road_surface import RoadSurface, _box_average_axis0
+
+    z = np.random.default_rng(11).normal(size=shape)
+    np.testing.assert_array_equal(_box_average_axis0(z, 0.002, 0.0132), _box_average_whole(z, 0.002, 0.0132))
+    if len(shape) == 2:
+        # the road's box average: along x, then in place along y
+        road = RoadSurface(RoadGrid(z, 0.002, 0.003))
+        expected = _box_average_whole(_box_average_whole(z, 0.002, 0.02).T, 0.003, 0.015).T
+        np.testing.assert_array_equal(road.box_averaged(0.02, 0.015)._z, expected)

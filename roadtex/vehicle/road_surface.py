@@ -71,29 +71,45 @@ def _bilinear_setup(x, y, x0, y0, inv_dx, inv_dy, nx, ny):
     return ix * ny + iy, tx, ty, out_x, out_y
 
 
-def _box_average_axis0(z: np.ndarray, step: float, length: float) -> np.ndarray:
+def _box_average_axis0(z: np.ndarray, step: float, length: float, out: np.ndarray | None = None) -> np.ndarray:
     """Exact mean of the piecewise-linear interpolant of ``z`` along axis 0 over a
     window of ``length`` centred on every node, the ends extended at constant level.
 
     The integral of a piecewise-linear function is piecewise quadratic, so the
-    mean over any window is exact from the cumulative trapezoid sums.
+    mean over any window is exact from the cumulative trapezoid sums. Columns are
+    independent: they are averaged block by block (at most
+    :data:`roadtex.surface.chunks.CHUNK_CELLS` nodes with their padding), which gives the
+    same numbers as the whole array at once and bounds the temporaries on a long road.
+    ``out`` may be ``z`` itself (each block is read whole before it is written).
     """
     half = 0.5 * length / step  # half window in cells
+    if out is None:
+        out = np.empty_like(z)
     if half <= 0.0:
-        return z.copy()
+        out[...] = z
+        return out
     n = z.shape[0]
     pad = int(np.ceil(half)) + 2
-    zp = np.concatenate([np.repeat(z[:1], pad, axis=0), z, np.repeat(z[-1:], pad, axis=0)], axis=0)
-    cum = np.zeros_like(zp)
-    cum[1:] = np.cumsum(0.5 * (zp[:-1] + zp[1:]), axis=0)
+    k_hi, k_lo = int(np.floor(half)), int(np.floor(-half))
+    t_hi, t_lo = half - k_hi, -half - k_lo
+    cols = z.shape[1] if z.ndim > 1 else 1
+    width = max(1, chunks.CHUNK_CELLS // (n + 2 * pad))
+    for c0 in range(0, cols, width):
+        block = z[:, c0:c0 + width] if z.ndim > 1 else z
+        zp = np.concatenate([np.repeat(block[:1], pad, axis=0), block, np.repeat(block[-1:], pad, axis=0)], axis=0)
+        cum = np.zeros_like(zp)
+        cum[1:] = np.cumsum(0.5 * (zp[:-1] + zp[1:]), axis=0)
 
-    def integral(offset_cells: float) -> np.ndarray:
-        k = int(np.floor(offset_cells))
-        t = offset_cells - k
-        idx = pad + np.arange(n) + k
-        return cum[idx] + zp[idx] * t + 0.5 * (zp[idx + 1] - zp[idx]) * t * t
+        def integral(k: int, t: float) -> np.ndarray:
+            idx = pad + np.arange(n) + k
+            return cum[idx] + zp[idx] * t + 0.5 * (zp[idx + 1] - zp[idx]) * t * t
 
-    return (integral(half) - integral(-half)) / (2.0 * half)
+        mean = (integral(k_hi, t_hi) - integral(k_lo, t_lo)) / (2.0 * half)
+        if z.ndim > 1:
+            out[:, c0:c0 + width] = mean
+        else:
+            out[...] = mean
+    return out
 
 
 def _block_max_axis0(z: np.ndarray, block: int) -> np.ndarray:
@@ -247,7 +263,7 @@ class RoadSurface:
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         z = _box_average_axis0(self._z, self.dx, length_x_m)
-        z = _box_average_axis0(z.T, self.dy, length_y_m).T
+        _box_average_axis0(z.T, self.dy, length_y_m, out=z.T)  # in place: one copy of the road, not three
         out = RoadSurface(self.grid.with_z(z, box_average_m=[length_x_m, length_y_m]),
                           mu=self._mu_spec, out_of_grid=self.out_of_grid)
         out.averaging_box_m = (float(length_x_m), float(length_y_m))
