@@ -207,3 +207,24 @@ def test_box_averages_in_blocks_are_the_whole_array_s(tiny_blocks, shape):
         road = RoadSurface(RoadGrid(z, 0.002, 0.003))
         expected = _box_average_whole(_box_average_whole(z, 0.002, 0.02).T, 0.003, 0.015).T
         np.testing.assert_array_equal(road.box_averaged(0.02, 0.015)._z, expected)
+
+
+def test_iri_gap_bridging_all_runs_at_once_is_np_interp_run_by_run():
+    from roadtex.surface.iri import _fill_short_gaps
+
+    rng = np.random.default_rng(12)
+    col = np.cumsum(rng.normal(size=5000))
+    col[rng.random(col.size) < 0.05] = np.nan  # scattered dropouts
+    col[1000:1030] = np.nan  # a long run stays
+    col[:3] = np.nan  # runs at the ends stay
+    col[-2:] = np.nan
+    bad = np.isnan(col)
+    good = np.flatnonzero(~bad)
+    expected = col.copy()
+    edges = np.diff(np.concatenate([[0], bad.astype(np.int8), [0]]))
+    for start, stop in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+        if start > 0 and stop < col.size and stop - start <= 5:
+            expected[start:stop] = np.interp(np.arange(start, stop), good, col[good])
+    got = _fill_short_gaps(col, 5)
+    np.testing.assert_array_equal(got, expected)
+    assert np.isnan(got[1000:1030]).all() and np.isnan(got[:3]).all() and np.isnan(got[-2:]).all()

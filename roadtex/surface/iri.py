@@ -559,12 +559,18 @@ def _fill_short_gaps(col: np.ndarray, max_gap_samples: int) -> np.ndarray:
     edges = np.diff(np.concatenate([[0], bad.astype(np.int8), [0]]))
     starts = np.flatnonzero(edges == 1)
     stops = np.flatnonzero(edges == -1)  # exclusive
-    good = np.flatnonzero(~bad)
-    for start, stop in zip(starts, stops):
-        if start == 0 or stop == col.size or stop - start > max_gap_samples:
-            continue
-        idx = np.arange(start, stop)
-        out[idx] = np.interp(idx, good, col[good])
+    use = (starts > 0) & (stops < col.size) & (stops - starts <= max_gap_samples)
+    starts, stops = starts[use], stops[use]
+    if starts.size:
+        # All runs at once, between their two valid neighbours, as np.interp would do it one run
+        # at a time (a run-by-run interp over the lane's valid samples made scattered dropouts on
+        # a long road cost runs x samples).
+        lengths = stops - starts
+        first = np.repeat(np.cumsum(lengths) - lengths, lengths)
+        idx = np.repeat(starts, lengths) + (np.arange(int(lengths.sum())) - first)
+        left, right = np.repeat(starts - 1, lengths), np.repeat(stops, lengths)
+        slope = (col[right] - col[left]) / (right - left).astype(np.float64)
+        out[idx] = slope * (idx - left).astype(np.float64) + col[left]
     return out
 
 
