@@ -264,3 +264,14 @@ def test_a_cause_that_gains_is_observable_whatever_its_range():
     gain = next(r for r in out["rounds"] if r["name"] == "sensor_gain" and r["round"] == 0)
     assert gain["passed"] and gain["observable"] is True
     assert gain["reach_pct"] >= gain["mean_gain_pct"] > 0.2
+
+
+def test_an_unphysical_fit_s_gain_does_not_make_a_cause_observable():
+    cases = make_cases(lambda p, dt: p + 0.3 * sensitivity(p))
+    for c in cases:
+        c.meta["sensitivities"]["faint"] = 1e-3 * c.meta["sensitivities"]["stiffness"]
+    # the residual needs the faint sensitivity 300 times over: a gain, from a coefficient far outside its range
+    out = diagnose(cases, [_Named("faint", "faint", (-1.0, 1.0))], LinearisedRefit(["stiffness"], {"stiffness": (-0.01, 0.01)}))
+    v = next(r for r in out["rounds"] if r["name"] == "faint" and r["round"] == 0)
+    assert v["mean_gain_pct"] > 0.2 and "unphysical" in v["reason"]
+    assert v["observable"] is False and v["reach_pct"] < 0.2

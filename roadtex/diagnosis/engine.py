@@ -561,8 +561,10 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
     significant = mean > min_gain_pct and mean > z * se
     passed = significant and implausible is None
     reach_pct = _reach(cand, train, held, before)
-    if reach_pct is not None or mean > min_gain_pct:
-        # What the fit itself gained is within reach too: a cause that gains is observable.
+    if implausible is None and (reach_pct is not None or mean > min_gain_pct):
+        # What a credible fit gained is within reach too: a cause that gains is observable. (An
+        # unphysical fit's gain is not: a friction coefficient of -7 is outside the range the
+        # reach is about.)
         reach_pct = max(reach_pct or 0.0, abs(mean))
     observable = None if reach_pct is None else bool(reach_pct > min_gain_pct)
     reason = (f"held-out gain {mean:.3g} +- {se:.2g} points" +
