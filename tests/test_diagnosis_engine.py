@@ -275,3 +275,16 @@ def test_an_unphysical_fit_s_gain_does_not_make_a_cause_observable():
     v = next(r for r in out["rounds"] if r["name"] == "faint" and r["round"] == 0)
     assert v["mean_gain_pct"] > 0.2 and "unphysical" in v["reason"]
     assert v["observable"] is False and v["reach_pct"] < 0.2
+
+
+def test_parabola_vertex_of_three_points():
+    x = np.array([0.5, 1.0, 2.0])
+    vertex, a = sig.parabola_vertex(x, 3.0 * (x - 1.3) ** 2 + 0.7)
+    assert vertex == pytest.approx(1.3, abs=1e-12) and a == pytest.approx(3.0, rel=1e-12)
+    vertex, a = sig.parabola_vertex(x, -(x - 0.9) ** 2)
+    assert vertex == pytest.approx(0.9, abs=1e-12) and a < 0
+    # kept within the points, and a straight line has no vertex
+    assert sig.parabola_vertex(x, (x - 5.0) ** 2)[0] == 2.0
+    assert sig.parabola_vertex(x, 2 * x) == (1.0, 0.0)
+    with pytest.raises(ValueError, match="increasing"):
+        sig.parabola_vertex([1.0, 1.0, 2.0], [0.0, 1.0, 2.0])

@@ -49,6 +49,7 @@ import pandas as pd
 
 from roadtex.diagnosis.engine import (Candidate, Case, Crosstalk, Fixed, Gain, LinearisedRefit,
                                       _correlation_inflation, diagnose)
+from roadtex.diagnosis.signatures import parabola_vertex
 from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
@@ -303,10 +304,9 @@ class AxleMode(Candidate):
         f_ref = self.frequencies[j]
         if 0 < j < len(fits) - 1:
             # Vertex of the parabola through the three sums of squares on log f (kept within the neighbours).
-            x3 = logf[j - 1:j + 2] - logf[j]
-            c2, c1, _ = np.polyfit(x3, sse[j - 1:j + 2], 2)
-            if c2 > 0:
-                f_ref = float(np.exp(logf[j] + np.clip(-c1 / (2 * c2), x3[0], x3[2])))
+            vertex, a = parabola_vertex(logf[j - 1:j + 2] - logf[j], sse[j - 1:j + 2])
+            if a > 0:
+                f_ref = float(np.exp(logf[j] + vertex))
         return {"node": float(j), "mass_kg": fits[j][0], "mass_kg_se": fits[j][1], "frequency_Hz": f_ref}
 
     def apply(self, case, params):

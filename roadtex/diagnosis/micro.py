@@ -67,6 +67,7 @@ import numpy as np
 import pandas as pd
 
 from roadtex.diagnosis.engine import Candidate, Case, _correlation_inflation, _scale, diagnose
+from roadtex.diagnosis.signatures import parabola_vertex
 from roadtex.friction.rubber import WLF_TS_OFFSET_K, ShiftedModulus, wlf_log10_aT
 from roadtex.friction.tilted_face import TiltedFace
 
@@ -366,10 +367,10 @@ def _grid_fit(cases: Sequence[Case], grid: np.ndarray, states_at, transform=None
     k = int(np.nanargmin(sse))
     best, se, at_edge = float(grid[k]), float("nan"), k in (0, grid.size - 1)
     if not at_edge:
-        x3, y3 = grid[k - 1: k + 2], sse[k - 1: k + 2]
-        a, b, _ = np.polyfit(x3, y3, 2)
+        x3 = grid[k - 1: k + 2]
+        vertex, a = parabola_vertex(x3, sse[k - 1: k + 2])
         if a > 0:
-            best = float(np.clip(-b / (2 * a), x3[0], x3[2]))
+            best = vertex
             sse_best, n = _sse(cases, states_at(best))
             # Var(theta) = s^2 / a for SSE ~ a (theta - theta0)^2 + const, with s^2 = SSE / (n - 1).
             var = sse_best / max(n - 1, 1) / a

@@ -26,7 +26,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["WHITENESS_Z99", "gain_and_offset", "lag_by_xcorr", "order_spectrum", "segment_energy", "whiteness"]
+__all__ = ["WHITENESS_Z99", "gain_and_offset", "lag_by_xcorr", "order_spectrum", "parabola_vertex", "segment_energy",
+           "whiteness"]
 
 #: Two-sided 99 % quantile of the standard normal: the whiteness band is
 #: ``+-WHITENESS_Z99 / sqrt(N)`` (Ljung, System Identification, 1999, sec. 16.6).
@@ -75,6 +76,25 @@ def whiteness(residual, max_lag: int = 25) -> dict:
             "white": outside <= max(1, int(0.05 * max_lag))}
 
 
+def parabola_vertex(x3, y3) -> tuple[float, float]:
+    """The parabola through three points of increasing ``x``: its vertex, kept within ``x3[0]..x3[2]``,
+    and its curvature ``a`` (``y = a x^2 + b x + c``; ``a > 0``: a minimum, ``a < 0``: a maximum,
+    ``a == 0``: none, the middle point returned).
+
+    The refinement of every grid search here: a sum of squares around its smallest value, a
+    correlation around its peak.
+    """
+    (x0, x1, x2), (y0, y1, y2) = (float(v) for v in x3), (float(v) for v in y3)
+    if not x0 < x1 < x2:
+        raise ValueError(f"parabola_vertex needs increasing x, got {[x0, x1, x2]}")
+    d = (x0 - x1) * (x0 - x2) * (x1 - x2)
+    a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d
+    b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d
+    if a == 0 or not math.isfinite(a):
+        return x1, 0.0
+    return float(min(max(-b / (2 * a), x0), x2)), float(a)
+
+
 def lag_by_xcorr(measured, predicted, step: float, max_lag: float) -> dict:
     """The shift of ``predicted`` that best matches ``measured`` (positive: the measurement lags).
 
@@ -112,9 +132,8 @@ def lag_by_xcorr(measured, predicted, step: float, max_lag: float) -> dict:
     j = int(np.argmax(corr))
     frac = 0.0
     if 0 < j < lags.size - 1:
-        y0, y1, y2 = corr[j - 1], corr[j], corr[j + 1]
-        den = y0 - 2 * y1 + y2
-        frac = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        vertex, a = parabola_vertex((-1.0, 0.0, 1.0), corr[j - 1:j + 2])
+        frac = vertex if a < 0 else 0.0
     return {"lag": float((lags[j] + frac) * step), "peak": float(corr[j]),
             "at_limit": j in (0, lags.size - 1)}
 
