@@ -301,9 +301,14 @@ def test_the_candidates_panel_marks_the_accepted_candidate_not_every_passing_one
     rounds = [dict(round=0, name="baseline_refit", baseline=True, passed=True, mean_gain_pct=1.0, gain_se_pct=0.1),
               dict(round=0, name="adhesion", baseline=False, passed=True, mean_gain_pct=2.0, gain_se_pct=0.2),
               dict(round=0, name="fine_texture", baseline=False, passed=True, mean_gain_pct=1.5, gain_se_pct=0.2),
-              dict(round=0, name="rubber_warmup", baseline=False, passed=False, mean_gain_pct=None, gain_se_pct=None)]
+              dict(round=0, name="rubber_warmup", baseline=False, passed=False, mean_gain_pct=None, gain_se_pct=None),
+              dict(round=0, name="flash_temperature", baseline=False, passed=False, mean_gain_pct=0.01,
+                   gain_se_pct=0.01, reach_pct=0.05, observable=False)]
     fig, ax = plt.subplots()
     verdict_panel(ax, rounds, [rounds[1]], "t")
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    assert "r0 flash_temperature (not observable)" in labels and "r0 adhesion" in labels
+    assert [tuple(line.get_data()[0]) for line in ax.lines if line.get_gid() == "reach"] == [(0.05,)]
     assert "accepted: round 0: adhesion" in ax.get_title() and "fine_texture" not in ax.get_title()
     colours = [tuple(round(c, 3) for c in p.get_facecolor()[:3]) for p in ax.patches]
     green = tuple(round(c, 3) for c in matplotlib.colors.to_rgb("tab:green"))

@@ -96,10 +96,15 @@ def verdict_panel(ax, rounds: Sequence[Mapping], accepted: Sequence[Mapping], ti
     candidate and round: the one accepted in each round in green (the baseline re-fit too, when
     mis-calibration explained the round best), the baseline re-fit (the bar a named cause must beat)
     hatched, passing but not chosen in light green, the rest grey. An unfitted candidate has no
-    bar and says so."""
+    bar and says so. A red diamond marks the candidate's reach (``reach_pct``: the most its
+    credible range moves the held-out error); a candidate the runs cannot show is labelled
+    "not observable"."""
     chosen = {(int(v["round"]), v["name"]) for v in accepted}
     y = np.arange(len(rounds))[::-1]
     for yy, v in zip(y, rounds):
+        reach = v.get("reach_pct")
+        if _finite(reach):
+            ax.plot([reach], [yy], marker="D", color="tab:red", ms=3.5, ls="none", gid="reach")
         gain, se = v.get("mean_gain_pct"), v.get("gain_se_pct")
         if (int(v["round"]), v["name"]) in chosen:
             colour = "tab:green"
@@ -112,10 +117,11 @@ def verdict_panel(ax, rounds: Sequence[Mapping], accepted: Sequence[Mapping], ti
                     hatch="//" if v.get("baseline") else None, edgecolor="0.3", lw=0.4, capsize=2)
         else:
             ax.text(0, yy, " not scored", va="center", fontsize=6, color="0.4")
-    names = [f"r{v['round']} {v['name']}" + (" (baseline re-fit)" if v.get("baseline") else "") for v in rounds]
+    names = [f"r{v['round']} {v['name']}" + (" (baseline re-fit)" if v.get("baseline") else "")
+             + (" (not observable)" if v.get("observable") is False else "") for v in rounds]
     ax.set_yticks(y, names, fontsize=6)
     ax.axvline(0, color="0.3", lw=0.6)
-    ax.set_xlabel("held-out gain, Eq. 22 points (bar: mean, whisker: 2 standard errors)")
+    ax.set_xlabel("held-out gain, Eq. 22 points (bar: mean, whisker: 2 standard errors, red diamond: reach)")
     found = ", ".join(f"round {v['round']}: {v['name']}" for v in accepted) or "none"
     ax.set_title(f"{title} (accepted: {found})", fontsize=9)
     ax.grid(axis="x", alpha=0.3)
