@@ -122,15 +122,15 @@ class Candidate:
         """The case with this cause applied, for the next round (extensions with a state override it)."""
         return case.with_prediction(self.apply(case, params))
 
-    def reach(self, cases: Sequence[Case]) -> list[dict] | None:
+    def reach(self, cases: Sequence[Case], params: dict) -> list[dict] | None:
         """Parameter sets at the edges of the cause's credible range, or None (not assessed).
 
         The engine applies each to the held-out cases: when none moves their
         Eq. 22 error by more than the smallest gain worth a claim, the runs
         cannot show this cause whatever its size (``Verdict.reach_pct``,
         ``Verdict.observable``), which is a statement about the experiment,
-        not that the cause is absent. ``cases`` are the training cases (a
-        candidate may need its fitted context to build the sets).
+        not that the cause is absent. ``cases`` are the training cases and
+        ``params`` their fit (a candidate may build the sets around it).
         """
         return None
 
@@ -274,7 +274,7 @@ class LinearisedRefit(Candidate):
                if not lo <= params[p] <= hi]
         return ("unphysical: " + "; ".join(out)) if out else None
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         # Each bounded coefficient at either end of its credible range, the others at 0; with several,
         # also all at their lower and all at their upper ends, and the training fit's direction stretched
         # to the bounds (one coefficient at a time understates what many terms together can do).
@@ -285,11 +285,7 @@ class LinearisedRefit(Candidate):
         probes = [{**zero, p: float(v)} for p in bounded for v in self.bounds[p]]
         if len(bounded) > 1:
             probes += [{**zero, **{p: float(self.bounds[p][k]) for p in bounded}} for k in (0, 1)]
-            try:
-                fitted = self.fit(cases)
-            except ValueError:
-                return probes
-            a = np.array([fitted[p] for p in bounded])
+            a = np.array([params[p] for p in bounded])
             limits = [(self.bounds[p][1] if v > 0 else self.bounds[p][0]) / v for p, v in zip(bounded, a) if v != 0]
             scale = min((t for t in limits if t > 0), default=None)
             if scale is not None and math.isfinite(scale):
@@ -426,7 +422,7 @@ class Crosstalk(Candidate):
     def apply(self, case, params):
         return case.predicted + params["coefficient"] * self._source(case)
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         return [{"coefficient": k} for k in (-self.max_coefficient, self.max_coefficient)]
 
     def check(self, cases, params):
@@ -560,7 +556,7 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
         ra = float(np.nanmean(heldout_errors(held, after, cand.region)))
     significant = mean > min_gain_pct and mean > z * se
     passed = significant and implausible is None
-    reach_pct = _reach(cand, train, held, before)
+    reach_pct = _reach(cand, train, params, held, before)
     if implausible is None and (reach_pct is not None or mean > min_gain_pct):
         # What a credible fit gained is within reach too: a cause that gains is observable. (An
         # unphysical fit's gain is not: a friction coefficient of -7 is outside the range the
@@ -577,10 +573,10 @@ def _score(cand: Candidate, train, held, before, z, min_gain_pct) -> Verdict:
                    passed, reason, reach_pct, observable)
 
 
-def _reach(cand: Candidate, train, held, before) -> float | None:
+def _reach(cand: Candidate, train, params, held, before) -> float | None:
     """The largest mean |change| of the held-out errors over ``cand.reach`` (see :meth:`Candidate.reach`)."""
     try:
-        probes = cand.reach(train)
+        probes = cand.reach(train, params)
     except ValueError:
         return None
     changes = []

@@ -244,7 +244,7 @@ class TyreEnveloping(Candidate):
                     f"[{math.exp(lo * self.log_probe):.3g}, {math.exp(hi * self.log_probe):.3g}]")
         return None
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         return [{"exponent": float(t), "exponent_se": 0.0} for t in self.t_range]
 
     def factor(self, params) -> tuple[float, float]:

@@ -523,7 +523,7 @@ class FlashTemperature(_MicroCandidate):
     def state_change(self, case, params):
         return {"tg_C": params["tg_C"]}
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         return [{"tg_C": float(self.grid[0])}, {"tg_C": float(self.grid[-1])}]
 
     def fit(self, cases):
@@ -558,7 +558,7 @@ class RubberWarmup(_MicroCandidate):
     def state_change(self, case, params):
         return {"warmup_length_m": params["warmup_length_mm"] * 1e-3}
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         # Both ends: which one changes the prediction most depends on the temperature the estimate took.
         return [{"warmup_length_mm": math.exp(float(v)) * 1e3} for v in (self.grid[0], self.grid[-1])]
 
@@ -629,7 +629,7 @@ class FineTexture(_MicroCandidate):
     def state_change(self, case, params):
         return {"fine_lambda_m": params["lambda_min_mm"] * 1e-3}
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         tables = [c.meta["record"].fine for c in cases]
         if not tables or any(t is None for t in tables):
             return None
@@ -731,7 +731,7 @@ class PartialContact(_MicroCandidate):
     def state_change(self, case, params):
         return {"edge_drop_m": params["edge_drop_mm"] * 1e-3}
 
-    def reach(self, cases):
+    def reach(self, cases, params):
         if any(c.meta["record"].face is None or c.meta["record"].pressure is None for c in cases):
             return None
         return [{"edge_drop_mm": float(self.grid[-1])}]

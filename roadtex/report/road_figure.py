@@ -38,12 +38,11 @@ def block_mean_map(z: np.ndarray, max_cells: tuple[int, int] = MAP_CELLS) -> tup
         return np.asarray(z, dtype=float), 1, 1
     nxo, nyo = nx // kx, ny // ky
     out = np.empty((nxo, nyo))
-    rows = max(1, chunks.CHUNK_CELLS // (kx * ny))
     with warnings.catch_warnings():
         # a block entirely in a hole is NaN in the picture too
         warnings.simplefilter("ignore", RuntimeWarning)
-        for s in range(0, nxo, rows):
-            e = min(nxo, s + rows)
+        for strip in chunks.column_blocks(kx * ny, nxo):
+            s, e = strip.start, strip.stop
             blk = z[s * kx : e * kx, : nyo * ky].reshape(e - s, kx, nyo, ky)
             out[s:e] = np.nanmean(blk, axis=(1, 3))
     return out, kx, ky

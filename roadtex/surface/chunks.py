@@ -18,7 +18,9 @@ def column_blocks(n_rows: int, n_cols: int, max_cells: int | None = None) -> lis
     """Consecutive column slices covering ``range(n_cols)`` with at most ``max_cells`` cells each.
 
     ``max_cells`` defaults to :data:`CHUNK_CELLS`; a block holds at least one column, however
-    long it is. For blocks of rows of a ``(nx, ny)`` grid, call ``column_blocks(ny, nx)``.
+    long it is. Any items will do: for blocks of rows of a ``(nx, ny)`` grid call
+    ``column_blocks(ny, nx)``, for blocks of lanes' Welch segments ``column_blocks(cells per
+    lane, lanes)``.
     """
     if max_cells is None:
         max_cells = CHUNK_CELLS

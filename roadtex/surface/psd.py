@@ -268,7 +268,6 @@ def profile_psd(
     w_power = np.sum(w**2)
     # Segment spectra are summed block by block of lanes (chunks.CHUNK_CELLS cells of
     # segments at a time), so a long road never holds all its segments at once.
-    lanes_per_block = max(1, chunks.CHUNK_CELLS // max(nperseg * starts.size, 1))
     kept = np.flatnonzero(keep)
     pxx_sum = None
     n_cpm = None
@@ -278,9 +277,9 @@ def profile_psd(
     samples_filled = 0
     rejected = 0
     lanes_used = 0
-    for b in range(0, kept.size, lanes_per_block):
+    for block in chunks.column_blocks(nperseg * starts.size, kept.size):
         segments = []
-        for j in kept[b : b + lanes_per_block]:
+        for j in kept[block]:
             lane, filled = _fill_short_gaps(lanes[:, j], max_gap_samples)
             samples_filled += filled
             lane_segments = [lane[s : s + nperseg] for s in starts]

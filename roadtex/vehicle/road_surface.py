@@ -93,9 +93,8 @@ def _box_average_axis0(z: np.ndarray, step: float, length: float, out: np.ndarra
     k_hi, k_lo = int(np.floor(half)), int(np.floor(-half))
     t_hi, t_lo = half - k_hi, -half - k_lo
     cols = z.shape[1] if z.ndim > 1 else 1
-    width = max(1, chunks.CHUNK_CELLS // (n + 2 * pad))
-    for c0 in range(0, cols, width):
-        block = z[:, c0:c0 + width] if z.ndim > 1 else z
+    for cs in chunks.column_blocks(n + 2 * pad, cols):
+        block = z[:, cs] if z.ndim > 1 else z
         zp = np.concatenate([np.repeat(block[:1], pad, axis=0), block, np.repeat(block[-1:], pad, axis=0)], axis=0)
         cum = np.zeros_like(zp)
         cum[1:] = np.cumsum(0.5 * (zp[:-1] + zp[1:]), axis=0)
@@ -106,7 +105,7 @@ def _box_average_axis0(z: np.ndarray, step: float, length: float, out: np.ndarra
 
         mean = (integral(k_hi, t_hi) - integral(k_lo, t_lo)) / (2.0 * half)
         if z.ndim > 1:
-            out[:, c0:c0 + width] = mean
+            out[:, cs] = mean
         else:
             out[...] = mean
     return out
@@ -123,9 +122,8 @@ def _block_max_axis0(z: np.ndarray, block: int) -> np.ndarray:
     nb = max(1, -(-(n - 1) // block))
     out = np.empty((nb,) + rest)
     row_cells = max(1, int(np.prod(rest)))
-    per_slab = max(1, chunks.CHUNK_CELLS // (block * row_cells))
-    for b0 in range(0, nb, per_slab):
-        b1 = min(nb, b0 + per_slab)
+    for slab in chunks.column_blocks(block * row_cells, nb):
+        b0, b1 = slab.start, slab.stop
         rows = z[b0 * block: min(n, b1 * block + 1)]
         padded = np.full(((b1 - b0) * block + 1,) + rest, -np.inf)
         padded[: rows.shape[0]] = rows
