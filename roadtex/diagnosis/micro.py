@@ -72,7 +72,7 @@ from roadtex.friction.rubber import WLF_TS_OFFSET_K, ShiftedModulus, wlf_log10_a
 from roadtex.friction.tilted_face import TiltedFace
 
 __all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "PartialContact", "RubberWarmup",
-           "ShiftTable",
+           "ShiftTable", "cop_share",
            "extended_predictions", "micro_candidates", "micro_cases", "predict", "read_micro_extended",
            "read_micro_report", "run_micro_diagnosis", "shift_table", "training_speeds"]
 
@@ -227,6 +227,14 @@ class MicroRecord:
     @property
     def case_id(self) -> str:
         return f"{self.surface}_d{self.displacement_mm:g}mm_v{self.speed_m_min:g}mpm"
+
+
+def cop_share(offset_mm: float | None, block_length_m: float) -> float | None:
+    """A run's centre-of-pressure offset (mm, ahead of the block centre) over the block's
+    half-length, as :class:`MicroRecord` carries it; None for no offset (no table origin) or NaN."""
+    if offset_mm is None or not math.isfinite(float(offset_mm)):
+        return None
+    return float(offset_mm) * 1e-3 / (0.5 * float(block_length_m))
 
 
 def training_speeds(speeds, chosen=None) -> list[float]:
@@ -413,9 +421,6 @@ def _pooled_parts(cases: Sequence[Case], change: Mapping) -> tuple[np.ndarray, n
 
 class _MicroCandidate(Candidate):
     """A candidate that edits the case's extension state; :meth:`update` carries it to later rounds."""
-
-    def _states(self, cases, params):
-        return [{**c.meta["state"], **self.state_change(c, params)} for c in cases]
 
     def state_change(self, case: Case, params: Mapping) -> dict:  # pragma: no cover - interface
         raise NotImplementedError

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from roadtex.diagnosis.micro import MicroRecord, ShiftTable, estimate_function, shift_table
+from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share, estimate_function, shift_table
 from roadtex.errors import InputError
 from roadtex.friction.tilted_face import TiltedFace
 
@@ -183,10 +183,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         if face is not None:
             pressure = _ratio_table(zero, pressure_nodes(fine_cfg), lambda lg: estimate_function(
                 sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** lg}, params, rubber)(0.0))
-        cop = cond.get("cop_offset_mm")
-        cop_share = None if cop is None else float(cop) * 1e-3 / (0.5 * float(sp.params["block_length_m"]))
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
-                                   T_before, T_after, fine, pressure, face, float(cond["fz_N"]), cop_share))
+                                   T_before, T_after, fine, pressure, face, float(cond["fz_N"]),
+                                   cop_share(cond.get("cop_offset_mm"), sp.params["block_length_m"])))
         if progress:
             progress(f"{records[-1].case_id}: table of {len(nodes)} shifts (record {len(records)} of {len(keys)}, "
                      f"{100 * len(records) / len(keys):.0f} %)")

@@ -349,15 +349,10 @@ def centre_of_pressure(df: pd.DataFrame, origin: TableOrigin, min_fz_N: float = 
     -------
     x_cp_m, y_cp_m : ndarray
     """
-    for col in ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m"):
-        if col not in df.columns:
-            raise ValueError(f"a centre of pressure needs the column {col!r}")
+    fxm, fym, fz, mxm, mym = (_column(df, name) for name in ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m"))
     c, s = math.cos(math.radians(origin.yaw_deg)), math.sin(math.radians(origin.yaw_deg))
-    fxm, fym = df["fx_N"].to_numpy(dtype=float), df["fy_N"].to_numpy(dtype=float)
-    mxm, mym = df["mx_N_m"].to_numpy(dtype=float), df["my_N_m"].to_numpy(dtype=float)
     fx, fy = c * fxm - s * fym, s * fxm + c * fym
     mx, my = c * mxm - s * mym, s * mxm + c * mym
-    fz = df["fz_N"].to_numpy(dtype=float)
     loaded = fz >= min_fz_N
     with np.errstate(divide="ignore", invalid="ignore"):
         rx = np.where(loaded, (my - origin.depth_m * fx) / fz, np.nan)

@@ -171,13 +171,19 @@ class TiltedFace:
                              f"{displacement_m!r}, {edge_drop_m!r}")
         if not (isinstance(n_grid, int) and n_grid >= 50):
             raise ValueError(f"n_grid must be an integer >= 50, got {n_grid!r}")
-        key = ("centre", round(d, 12), round(e, 12), n_grid)
+        if e == 0:
+            return 0.0
+        # The centre is odd in the edge drop: one value per size, and the face's gaps per grid.
+        key = ("centre", round(d, 12), round(abs(e), 12), n_grid)
         if key not in self._cache:
-            s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
-            t = (np.arange(n_grid // 2) + 0.5) / (n_grid // 2)  # the face is symmetric across the drag
+            grid_key = ("centre grid", n_grid)
+            if grid_key not in self._cache:
+                s = (np.arange(n_grid) + 0.5) / n_grid * 2.0 - 1.0
+                t = (np.arange(n_grid // 2) + 0.5) / (n_grid // 2)  # the face is symmetric across the drag
+                self._cache[grid_key] = (s, self.gap_of_rank(np.maximum(s[:, None] ** 2, t[None, :] ** 2)))
+            s, gap = self._cache[grid_key]
             m = float(np.min(self._gap_centre - 0.5 * abs(e) * self._s))
             g = d + m + 0.5 * abs(e) * s
-            gap = self.gap_of_rank(np.maximum(s[:, None] ** 2, t[None, :] ** 2))
             p = np.clip(g[:, None] - gap, 0.0, None).sum(axis=1)
             self._cache[key] = float(np.sum(s * p) / np.sum(p))
-        return 0.0 if e == 0 else math.copysign(self._cache[key], e)
+        return math.copysign(self._cache[key], e)

@@ -27,7 +27,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from roadtex.diagnosis.micro import MicroRecord, ShiftTable
+from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share
 from roadtex.diagnosis.micro_records import fine_nodes, pressure_nodes
 from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
@@ -35,7 +35,7 @@ from roadtex.friction.force_table import TableOrigin
 from roadtex.friction.scan import DRAG_STEP_M
 from roadtex.friction.tilted_face import TiltedFace
 from roadtex.site.instruments import force_table as ft
-from roadtex.site.instruments.micro_campaign import effect_values
+from roadtex.site.instruments.micro_campaign import effect_values, nominal_table_origin
 from roadtex.site.sections import Section
 
 __all__ = ["MicroTrial", "TRIAL_DIAGNOSIS"]
@@ -193,18 +193,15 @@ class MicroTrial:
                                           np.vstack([pl.mu(x, lv) / base for pl in pressure_loads]))
                 at_v = summary[np.isclose(summary["speed_m_min"], v)]
                 fz = float(at_v["fz_mean_N"].mean())
-                cop = float(at_v["cop_offset_mm"].mean()) * 1e-3 / (0.5 * self.spec.block_length_m)
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,
                                            T_before, T_after, fine, pressure, None if pressure is None else face, fz,
-                                           cop if math.isfinite(cop) else None))
+                                           cop_share(float(at_v["cop_offset_mm"].mean()), self.spec.block_length_m)))
         return records, {"adhesion": truth_adhesion}
 
     @property
     def table_origin(self) -> TableOrigin:
-        """The force table's origin as the campaign states it (micro_campaign.drag_entry): the middle of
-        the drag line, the table's depth, its yaw not declared."""
-        line = self.line
-        return TableOrigin(0.5 * (line.x_start_m + line.x_end_m), line.y_m, self.spec.table_depth_m, 0.0)
+        """The force table's origin as the campaign states it (:func:`micro_campaign.nominal_table_origin`)."""
+        return nominal_table_origin(self.spec, self.line)
 
     @property
     def face(self) -> TiltedFace:

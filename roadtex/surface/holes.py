@@ -17,7 +17,7 @@ def _fill_axis(z: np.ndarray) -> np.ndarray:
     return out
 
 
-def fill_holes(z: np.ndarray) -> tuple[np.ndarray, int]:
+def fill_holes(z: np.ndarray, copy: bool = True) -> tuple[np.ndarray, int]:
     """Fill NaN cells, first along the track, then across it.
 
     Along-track interpolation comes first because a lane of a scan is one
@@ -27,11 +27,14 @@ def fill_holes(z: np.ndarray) -> tuple[np.ndarray, int]:
     Parameters
     ----------
     z : ndarray, shape (nx, ny)
+    copy : bool, optional
+        False: a grid without holes is returned as it is, not copied (for callers that only
+        read the result; a copy of a 100 m road at 1 mm is 400 MB). Default True.
 
     Returns
     -------
     filled : ndarray
-        Copy of ``z`` without NaN.
+        Copy of ``z`` without NaN (``z`` itself with ``copy=False`` and no holes).
     n_filled : int
         Number of cells that were NaN.
 
@@ -43,7 +46,7 @@ def fill_holes(z: np.ndarray) -> tuple[np.ndarray, int]:
     z = np.asarray(z, dtype=np.float64)
     n = int(np.isnan(z).sum())
     if n == 0:
-        return z.copy(), 0
+        return (z.copy() if copy else z), 0
     if n == z.size:
         raise ValueError("cannot fill holes: the grid holds no valid height")
     out = _fill_axis(z)

@@ -73,7 +73,7 @@ def road_metrics(grid: RoadGrid, psd_cfg: dict, iri_cfg: dict) -> tuple[pd.DataF
         seg = None
     # Scattered dropouts filled with a plane would lift the short-wave tail of the 2-D
     # spectrum; interpolating them first keeps it (the filled fraction is reported).
-    z_filled, n_filled = fill_holes(grid.z)
+    z_filled, n_filled = fill_holes(grid.z, copy=False)  # only read below
     try:
         n, g, info = profile_psd(grid.z, grid.dx, segment_length=seg, window=psd_cfg["window"])
         psd_filled = False

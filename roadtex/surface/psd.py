@@ -348,10 +348,11 @@ def _remove_plane(z: np.ndarray, valid: np.ndarray, dx: float, dy: float, detren
     # Centred coordinates keep the normal equations well conditioned.
     x = (np.arange(nx) - (nx - 1) / 2.0) * dx
     y = (np.arange(ny) - (ny - 1) / 2.0) * dy
-    X, Y = np.meshgrid(x, y, indexing="ij")
+    # Broadcast views, not meshgrids: the same values without two full-size arrays per tile.
+    X, Y = np.broadcast_to(x[:, None], z.shape), np.broadcast_to(y[None, :], z.shape)
     A = np.column_stack([np.ones(valid.sum()), X[valid], Y[valid]])
     coef, *_ = np.linalg.lstsq(A, z[valid], rcond=None)
-    return z - (coef[0] + coef[1] * X + coef[2] * Y)
+    return z - (coef[0] + coef[1] * x[:, None] + coef[2] * y[None, :])
 
 
 def _radial_edges(dqx: float, dqy: float, q_max: float, nbins, spacing: str, q_edges) -> np.ndarray:

@@ -100,7 +100,7 @@ def road_surface(grid: RoadGrid, mu=1.0) -> RoadSurface:
     A grid without holes is read as it is (the surface never writes to its heights): a copy of
     a 100 m road at 1 mm would be 400 MB more in a quarter-car run.
     """
-    z = fill_holes(grid.z)[0] if np.isnan(grid.z).any() else grid.z
+    z, _ = fill_holes(grid.z, copy=False)
     return RoadSurface(grid.with_z(z), mu=mu)
 
 

@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from roadtex.campaign.manifest import THERMAL_RUN_FRAMES, TRUTH_DIR
+from roadtex.friction.force_table import TableOrigin
 from roadtex.friction.thermal import FRAME_SHAPE
 from roadtex.site.instruments import force_table as ft
 from roadtex.site.instruments import laser_scanner as ls
@@ -491,6 +492,17 @@ def scan_entry(spec: MicroCampaignSpec, surface: str, target: ls.ScanTarget) -> 
     }
 
 
+def _origin_metadata(o: TableOrigin) -> dict:
+    return {"x_m": _m(o.x_m), "y_m": _m(o.y_m), "depth_mm": _mm(o.depth_m), "yaw_deg": float(o.yaw_deg)}
+
+
+def nominal_table_origin(drag: ft.DragTestSpec, line: ft.DragLine) -> TableOrigin:
+    """Where the table's moments are about, as a lab states it: the middle of the drag line at the
+    table's depth, the nominal mounting (the table's small yaw, an instrument imperfection, is not
+    declared)."""
+    return TableOrigin(0.5 * (line.x_start_m + line.x_end_m), line.y_m, drag.table_depth_m, 0.0)
+
+
 def drag_entry(spec: MicroCampaignSpec, run: ft.DragRun, line: ft.DragLine) -> dict:
     return {
         "id": drag_id(run), "instrument": "force_table", "section": line.section,
@@ -502,10 +514,7 @@ def drag_entry(spec: MicroCampaignSpec, run: ft.DragRun, line: ft.DragLine) -> d
             "sample_rate_Hz": float(spec.drag.sample_rate_Hz), **_block_metadata(spec),
             "drag_line": {"x_start_m": _m(line.x_start_m), "x_end_m": _m(line.x_end_m), "y_m": _m(line.y_m)},
             "ambient_C": float(spec.drag.ambient_C), "dwell_s": float(spec.drag.dwell_s),
-            # Where the table's moments are about, as a lab states it: the nominal mounting, so the
-            # table's small yaw (an instrument imperfection) is not declared.
-            "table_origin": {"x_m": _m(0.5 * (line.x_start_m + line.x_end_m)), "y_m": _m(line.y_m),
-                             "depth_mm": _mm(spec.drag.table_depth_m), "yaw_deg": 0.0},
+            "table_origin": _origin_metadata(nominal_table_origin(spec.drag, line)),
             "model": "roadtex virtual six-component force table under a CNC tool holder",
         },
     }
