@@ -19,9 +19,10 @@ import pandas as pd
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share, estimate_function, shift_table
 from roadtex.errors import InputError
+from roadtex.friction.psd_extension import TAILS, PsdExtension
 from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["contact_face", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
+__all__ = ["contact_face", "fine_extension", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
 
 #: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
 _REPRODUCE_RTOL = 1e-6
@@ -52,6 +53,24 @@ def fine_nodes(cfg: Mapping) -> np.ndarray:
     if not 0 < lo < hi:
         raise ValueError("diagnosis.micro.fine_texture.lambda_min_range_mm must be two increasing positive lengths")
     return np.linspace(math.log10(lo), math.log10(hi), int(f["n_grid"]))
+
+
+def fine_extension(cfg: Mapping, lambda_min_m: float, step_m: float, q_radpm, C_windows_m4) -> PsdExtension:
+    """The sub-resolution candidate's continuation to ``lambda_min_m`` of spectra sampled every ``step_m``.
+
+    ``diagnosis.micro.fine_texture``: trusted down to ``from_steps`` steps,
+    the exponent fitted over ``fit_decades``, the tail the surface's (from
+    every window's spectrum ``C_windows_m4`` on ``q_radpm``) or each
+    window's own (``tail``).
+    """
+    f = cfg["fine_texture"]
+    tail = f.get("tail", "surface")
+    if tail not in TAILS:
+        raise ValueError(f"diagnosis.micro.fine_texture.tail must be one of {', '.join(TAILS)}, got {tail!r}")
+    start, decades = float(f["from_steps"]) * float(step_m), float(f["fit_decades"])
+    if tail == "window":
+        return PsdExtension(lambda_min_m, start, decades)
+    return PsdExtension.for_surface(lambda_min_m, start, q_radpm, C_windows_m4, decades)
 
 
 def pressure_nodes(cfg: Mapping) -> np.ndarray:
@@ -128,7 +147,6 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
     areas : DataFrame, optional
         The imprint areas (``contact_area.csv`` of the rubber stage).
     """
-    from roadtex.friction.psd_extension import PsdExtension
     from roadtex.friction.rubber_fit import rubber_for_speed
     from roadtex.friction.study import estimate_column, estimate_params
 
@@ -165,10 +183,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         T_before, T_after = _frame_temperatures(temperatures, cond["runs"], temperatures_path)
         fine = None
         if fine_cfg is not None:
-            f = fine_cfg["fine_texture"]
             fine = _ratio_table(zero, fine_nodes(fine_cfg), lambda lg: estimate_function(
-                sp, cond, params, rubber,
-                extension=PsdExtension(10.0 ** lg, float(f["from_steps"]) * sp.dx_m, float(f["fit_decades"])))(0.0))
+                sp, cond, params, rubber, extension=fine_extension(fine_cfg, 10.0 ** lg, sp.dx_m, sp.q_radpm,
+                                                                   sp.C_m4))(0.0))
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:

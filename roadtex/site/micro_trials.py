@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share
-from roadtex.diagnosis.micro_records import fine_nodes, pressure_nodes
+from roadtex.diagnosis.micro_records import fine_extension, fine_nodes, pressure_nodes
 from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
 from roadtex.friction.force_table import TableOrigin
@@ -51,7 +51,7 @@ TRIAL_DIAGNOSIS = {
     "warmup_length_range_mm": [2.0, 200.0],
     "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
                  "max_mu": 2.0},
-    "fine_texture": {"from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
+    "fine_texture": {"tail": "surface", "from_steps": 4.0, "fit_decades": 0.5, "lambda_min_range_mm": [0.005, 0.24], "n_grid": 10},
     "partial_contact": {"edge_drop_range_mm": [0.0, 5.0], "edge_drop_step_mm": 0.25, "max_pressure_factor": 3.0,
                         "pressure_step_decades": 0.1, "load_check_factor": 1.5, "load_check_slack_mm": 0.5,
                         "cop_check_factor": 1.5, "cop_check_slack_mm": 0.25},
@@ -152,9 +152,9 @@ class MicroTrial:
                 model_load = dataclasses.replace(self._model_surface(resolved_m), spec=cold).loaded(d)
             fine_loads = []
             if resolved_m is not None and fine_cfg is not None:
-                f = fine_cfg["fine_texture"]
+                seen = self._model_surface(resolved_m)
                 for lg in fine_nodes(fine_cfg):
-                    ext = PsdExtension(10.0 ** lg, float(f["from_steps"]) * resolved_m / 2.0, float(f["fit_decades"]))
+                    ext = fine_extension(fine_cfg, 10.0 ** lg, resolved_m / 2.0, seen.q_radpm, seen.C_m4)
                     fine_loads.append(dataclasses.replace(self._model_surface(resolved_m, ext), spec=cold).loaded(d))
             logs, temps = [], {}
             for v in self.speeds_m_min:

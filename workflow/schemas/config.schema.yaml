@@ -787,8 +787,9 @@ properties:
             type: object
             additionalProperties: false
             default: {}
-            description: "The sub-resolution candidate: each window's PSD continued as C ~ q^(-2(1+H)) (H fitted on the measured tail) from from_steps scan steps down to a fitted shortest wavelength (roadtex/friction/psd_extension.py)."
+            description: "The sub-resolution candidate: each window's PSD continued as C ~ q^(-2(1+H)) from from_steps scan steps down to a fitted shortest wavelength (roadtex/friction/psd_extension.py)."
             properties:
+              tail: {type: string, enum: [surface, window], default: surface, description: "Level and Hurst exponent of the continuation: the surface's (median log spectrum over its windows: texture below the resolution is the surface material's) or each window's own last nodes (their scatter is multiplied into the estimate)."}
               from_steps: {type: number, exclusiveMinimum: 0, default: 4.0, description: "Shortest wavelength the scan is trusted at, in scan steps (the 0.12 mm spot blurs the last octave)."}
               fit_decades: {type: number, exclusiveMinimum: 0, default: 0.5, description: Band below the trusted end the Hurst exponent is fitted on, decades of q.}
               lambda_min_range_mm:
