@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadtex.diagnosis.micro_records import _frame_temperatures, fine_nodes, shift_nodes
+from roadtex.diagnosis.micro_records import _frame_temperatures, fine_extension, fine_nodes, shift_nodes
 from roadtex.errors import InputError
-from roadtex.friction.psd_extension import PsdExtension
+from roadtex.friction.psd_extension import PsdExtension, surface_tail
 from roadtex.site.instruments.micro_campaign import effect_values
 
 
@@ -60,3 +60,62 @@ def test_continuation_of_a_self_affine_spectrum_is_exact():
                 dict(lambda_min_m=1e-5, from_wavelength_m=1e-3, hurst_bounds=(0.8, 0.2))):
         with pytest.raises(ValueError, match="PSD extension"):
             PsdExtension(**bad)
+
+
+def test_surface_tail_is_the_median_windows_law_and_one_continuation_for_all():
+    """Windows of one self-affine surface with scattered levels, and one over a joint (100 times the power):
+    the surface's tail is the median window's law, and beyond the trusted end every window gets the same
+    continuation, whatever its own tail."""
+    H = 0.7
+    q = np.geomspace(1e2, 2 * math.pi / 0.24e-3, 80)
+    law = (q / q[0]) ** (-2 * (1 + H))
+    levels = np.array([0.5, 0.8, 1.0, 1.25, 2.0, 100.0]) * 1e-12
+    C = levels[:, None] * law
+    C[2, 5] = 0.0  # an empty ring is no node, not a zero
+    probe = PsdExtension(lambda_min_m=0.02e-3, from_wavelength_m=0.48e-3)
+    C_end, H_fit = surface_tail(q, C, probe)
+    q_end = 2 * math.pi / 0.48e-3
+    median_level = np.exp(np.median(np.log(levels)))  # the median of log C: an even count takes the geometric mean
+    assert H_fit == pytest.approx(H, abs=1e-9)
+    assert C_end == pytest.approx(median_level * (q_end / q[0]) ** (-2 * (1 + H)), rel=1e-9)
+    ext = PsdExtension.for_surface(0.02e-3, 0.48e-3, q, C)
+    assert ext.tail == pytest.approx((C_end, H_fit))
+    tails = []
+    for row in C:
+        q2, C2, H2 = ext.extend(q, row)
+        beyond = q2 > q_end
+        assert H2 == pytest.approx(H) and q2[-1] == pytest.approx(2 * math.pi / 0.02e-3)
+        np.testing.assert_array_equal(C2[~beyond], row[q <= q_end])  # the window's own nodes up to the end
+        tails.append(C2[beyond])
+    np.testing.assert_allclose(np.vstack(tails), np.broadcast_to(tails[0], (len(C), tails[0].size)), rtol=0)
+    np.testing.assert_allclose(tails[0], median_level * (q2[beyond] / q[0]) ** (-2 * (1 + H)), rtol=1e-9)
+    # Per window (no tail) the joint window's continuation is its own, 100 times the median's.
+    own = PsdExtension(0.02e-3, 0.48e-3).extend(q, C[-1])[1]
+    assert own[-1] == pytest.approx(100e-12 / median_level * tails[0][-1], rel=1e-9)
+
+
+def test_surface_tail_rejects_what_it_cannot_use():
+    q = np.geomspace(1e2, 2 * math.pi / 0.24e-3, 40)
+    C = np.vstack([1e-12 * (q / q[0]) ** -3.4] * 3)
+    probe = PsdExtension(lambda_min_m=0.02e-3, from_wavelength_m=0.48e-3)
+    with pytest.raises(ValueError, match="PSD nodes per window"):
+        surface_tail(q[:-1], C, probe)
+    with pytest.raises(ValueError, match="no window with a finite spectrum"):
+        surface_tail(q, np.full_like(C, np.nan), probe)
+    with pytest.raises(ValueError, match="does not reach the trusted end"):
+        surface_tail(q, C, PsdExtension(lambda_min_m=0.02e-6, from_wavelength_m=0.05e-3))
+    for bad in ((1e-20,), (0.0, 0.5), (1e-20, 1.5), (1e-20, float("nan")), [1e-20, 0.5]):
+        with pytest.raises(ValueError, match="PSD extension tail"):
+            PsdExtension(0.02e-3, 0.48e-3, tail=bad)
+
+
+def test_fine_extension_takes_the_configured_tail():
+    q = np.geomspace(1e2, 2 * math.pi / 0.24e-3, 40)
+    C = np.vstack([lv * 1e-12 * (q / q[0]) ** -3.4 for lv in (0.5, 1.0, 2.0)])
+    cfg = {"fine_texture": {"tail": "surface", "from_steps": 4.0, "fit_decades": 0.5}}
+    ext = fine_extension(cfg, 0.02e-3, 0.12e-3, q, C)
+    assert ext.from_wavelength_m == pytest.approx(0.48e-3) and ext.tail == surface_tail(q, C, ext)
+    own = fine_extension({"fine_texture": {**cfg["fine_texture"], "tail": "window"}}, 0.02e-3, 0.12e-3, q, C)
+    assert own.tail is None and own.lambda_min_m == 0.02e-3
+    with pytest.raises(ValueError, match="tail must be one of surface, window"):
+        fine_extension({"fine_texture": {**cfg["fine_texture"], "tail": "median"}}, 0.02e-3, 0.12e-3, q, C)

@@ -37,8 +37,8 @@ candidate                  extension                                      parame
 ``adhesion``               a Grosch-like adhesion term over the reduced   ``adhesion_mu`` (closed form),
                            speed, added to the hysteresis estimate        peak ``p`` (grid)
 ``fine_texture``           the window spectra continued self-affinely     ``lambda_min_mm``
-                           below the scanner's resolution (texture the    (log grid + parabola)
-                           laser cannot see)
+                           below the scanner's resolution with the        (log grid + parabola)
+                           surface's tail (texture the laser cannot see)
 ``partial_contact``        the block tilted on the force table: the load  ``edge_drop_mm``
                            rests on less of the face than the imprint's   (grid + parabola)
                            area, so the contact's pressure and its rise
@@ -625,11 +625,13 @@ class Adhesion(_MicroCandidate):
 
 
 class FineTexture(_MicroCandidate):
-    """Texture below the scanner's resolution: the spectrum continued self-affinely (Hurst exponent from
-    the measured tail) down to a fitted shortest wavelength."""
+    """Texture below the scanner's resolution: the spectra continued self-affinely down to a fitted
+    shortest wavelength, by default with the surface's tail (level and Hurst exponent of the median
+    window spectrum; :func:`roadtex.diagnosis.micro_records.fine_extension`), so every window gains
+    nearly the same texture and the estimate's pattern along the run is not multiplied."""
 
     name = "fine_texture"
-    signature = "estimate too low everywhere by a factor that follows the texture's roughness tail"
+    signature = "estimate too low everywhere by nearly the same amount, more where the contact reaches the short waves"
 
     def state_change(self, case, params):
         return {"fine_lambda_m": params["lambda_min_mm"] * 1e-3}
