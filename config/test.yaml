@@ -20,7 +20,7 @@ campaign:
     odometry: {scale_error_sd: 0.01, noise_mm: 2.0}
   # Four measured trailer runs at half tyre resolution (the full study: four, double), so the
   # diagnosis runs (it needs diagnosis.macro.training_repeats + 2).
-  wft: {repeats: 4, tyre_resolution: half, start_x_m: -0.5}
+  wft: {repeats: 4, locked_repeats: 4, tyre_resolution: half, start_x_m: -0.5}
   # The micro campaign in miniature (tests/test_micro_campaign.py generates it, about 10 s):
   # 80 mm strips (48 mm drags), one displacement per surface, two speeds and a
   # 0.1 mm true surface.

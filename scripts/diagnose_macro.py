@@ -14,8 +14,13 @@ with log_to(snakemake.log[0]) as log:
     measured = [load_run(s, m) for s, m in run_folders(inp.measured)]
     # A sensitivity run's folder is named for what it perturbs.
     sens = {s.parent.name: load_run(s, m)[0] for s, m in run_folders(inp.sensitivities)}
+    skid = None
+    if inp.skid_runs:
+        runs = {s.parent.name: load_run(s, m) for s, m in run_folders(inp.skid_runs)}
+        skid = {"measured": [load_run(s, m) for s, m in run_folders(inp.skid_measured)],
+                "baseline": runs.pop("baseline"), "sensitivities": {n: r[0] for n, r in runs.items()}}
     report = run_macro_diagnosis(measured, baseline, sens, baseline[1]["segments"], p.macro, p.comparison,
-                                 z=p.z, min_gain_pct=p.min_gain_pct, max_causes=p.max_causes)
+                                 z=p.z, min_gain_pct=p.min_gain_pct, max_causes=p.max_causes, skid=skid)
     report["baseline"] = inp.baseline[0]
     for ch, r in report["channels"].items():
         log.info("%s: %.2f %% -> %.2f %% held out; accepted %s", ch, r["error_before_pct"], r["error_after_pct"],

@@ -1,7 +1,9 @@
-"""Rules diagnosis_sensitivity and simulate_extended: the trailer's baseline run with a model extension.
+"""Rules diagnosis_sensitivity, diagnosis_skid_run and simulate_extended: the trailer's baseline run
+with a model extension.
 
-A sensitivity run takes its extension from the rule's params; the extended run from the macro
-diagnosis, with its sensor gains on the measured wheel's channels (docs/diagnosis.md).
+A sensitivity run takes its extension from the rule's params (a skid run also its locked wheels); the
+extended run from the macro diagnosis, with its sensor gains on the measured wheel's channels
+(docs/diagnosis.md).
 """
 
 import json
@@ -26,10 +28,10 @@ with log_to(snakemake.log[0]) as log:
     # One run has one wheel start angle: an accepted run-out is left out of the extended run and reported.
     ext, omitted = ext.for_one_run() if "diagnosis" in inp.keys() else (ext, {})
     gains, crosstalk = report["sensor_gains"], report["sensor_crosstalk"]
-    log.info("trailer over %s at %s mm, %s km/h, %s tyre, extension %s, sensor gains %s, not simulated %s",
-             p.section, p.res, p.speed_kmh, p.tyre, ext.as_dict(), gains, omitted)
+    log.info("trailer over %s at %s mm, %s km/h, %s tyre, wheels %s, extension %s, sensor gains %s, not simulated %s",
+             p.section, p.res, p.speed_kmh, p.tyre, "locked" if p.locked else "free", ext.as_dict(), gains, omitted)
     series, meta = run_from_config("trailer", load_npz(inp.grid), segments, p.vehicle, p.speed_kmh, p.tyre,
-                                   extension=ext)
+                                   extension=ext, locked_wheels=bool(p.locked))
     if not meta["stable"]:
         raise RuntimeError(f"the run with extension {ext.as_dict()} was unstable: {meta['message']}")
     series = apply_sensor_gains(series, meta["measured_wheel"], gains, crosstalk)

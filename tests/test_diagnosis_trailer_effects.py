@@ -28,7 +28,8 @@ def site():
     full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
-    return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
+    # With the model's locked-wheel runs: the skid trials below need them.
+    return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, locked=True)
 
 
 @pytest.fixture(scope="module")
@@ -188,3 +189,30 @@ def test_a_ramp_friction_change_is_below_what_free_rolling_runs_can_see(site, tm
     assert len(scored) >= 2 and all(v["params"] for v in scored)
     # and each says how far its credible range could move the held-out error (observability)
     assert all(v["reach_pct"] is not None and v["observable"] is not None for v in scored)
+
+
+def test_locked_wheel_runs_find_a_ramp_friction_change_with_its_mu(site, tmp_path):
+    """With the wheels locked the tyre slides and the measured wheel's -Fx/Fz is the road's friction: a
+    ramp plate that grips less (the thesis's named cause) is named on the skid channel first, its mu within
+    25 % (hidden 0.3-0.6), the held-out error falls and the extended model takes that mu; the free-rolling
+    channels still name nothing."""
+    mu = _draw(5, 0.3, 0.6)
+    effects = [{"name": "ramp_friction", "mu": mu}]
+    rep = site.diagnose(site.measured(effects, tmp_path), locked=site.measured(effects, tmp_path, brake="locked"))
+    skid = rep["channels"]["skid_mu"]
+    assert [v["name"] for v in skid["accepted"]] == ["surface_friction[ramp_plate]"], skid["accepted"]
+    found = skid["accepted"][0]["physical"]["mu"]
+    assert abs(found - mu) < 0.25 * mu, (found, mu)
+    assert skid["error_after_pct"] < 0.5 * skid["error_before_pct"]
+    assert rep["extension"]["surface_mu"] == {"ramp_plate": pytest.approx(found)}
+    for ch in ("fz_N", "fy_N"):
+        assert all(v["name"] == "surface_friction[ramp_plate]" for v in rep["channels"][ch]["accepted"]), ch
+
+
+def test_locked_wheel_runs_of_the_null_world_claim_nothing(site, tmp_path):
+    """Locked repeats of a world without effect differ from the model's locked run by noise, track and start
+    mark only: no friction change and no re-fit on the skid channel."""
+    rep = site.diagnose(site.measured([], tmp_path), locked=site.measured([], tmp_path, draw=1, brake="locked"))
+    skid = rep["channels"]["skid_mu"]
+    assert skid["accepted"] == [], [(v["name"], v["mean_gain_pct"], v["gain_se_pct"]) for v in skid["accepted"]]
+    assert {v["name"] for v in skid["rounds"]} == {"baseline_refit", "surface_friction[ramp_plate]"}

@@ -181,3 +181,49 @@ def test_an_axle_mode_keeps_the_static_loads_and_rings_at_the_coupled_frequency(
     w2 = np.linalg.eigvals(np.linalg.solve(np.diag([m_s, m_h]), k))
     freqs = np.sqrt(np.sort(w2.real)) / (2 * math.pi)
     assert min(abs(f_peak - f) / f for f in freqs) < 0.015, (f_peak, freqs)
+
+
+@pytest.mark.parametrize("mu", [0.5, 0.9])
+def test_locked_wheels_slide_with_the_friction_of_the_road(mu):
+    """Locked-wheel skid test: the held wheels do not turn and each tyre's longitudinal force is the
+    road's friction times its load (Coulomb, full sliding); the weight still rests on wheels and hitch."""
+    p = TrailerParams(**PARAMS)
+    tp = TyreParams.from_config({"resolution": "half"})
+    roads = {"left": RoadSurface.flat(2.0, 0.4, 0.01, y0_m=0.6, mu=mu),
+             "right": RoadSurface.flat(2.0, 0.4, 0.01, y0_m=-1.0, mu=mu)}
+    tyres = {w: TyreOnRoad(Tyre(tp), roads[w]) for w in WHEELS}
+    with Trailer(p, tyres, tp.vertical_stiffness_N_per_m, 0.3, 0.8, {"left": 0.0, "right": 0.0}) as tr:
+        run = tr.run(5 / 3.6, 0.6, 1e-3, locked_wheels=True)
+    assert run.stable, run.message
+    fz_total = 0.0
+    for w in WHEELS:
+        f = run.wft[w][-200:].mean(axis=0)
+        assert f[0] == pytest.approx(-mu * f[2], rel=0.01)
+        assert abs(f[1]) < 0.01 * f[2]
+        assert np.ptp(run.wheel_angle_rad[w]) < 1e-3
+        fz_total += f[2]
+    # The drag pitches the trailer about the hitch: the wheels' share of the weight changes, and a
+    # friction force below the axle lifts the rear; the sum stays within the hitch's share of it.
+    assert 0.8 * 2 * p.wheel_load_N < fz_total < 1.2 * 2 * p.wheel_load_N
+
+
+def test_a_locked_wheel_follows_a_friction_step_within_its_contact_length():
+    """Two friction sections: a locked tyre's -Fx/Fz is mu of the road under it, the change over about a
+    contact length (the footprint straddles the boundary)."""
+    p = TrailerParams(**PARAMS)
+    tp = TyreParams.from_config({"resolution": "half"})
+    step_x = 0.9
+    mu = [(-10.0, 0.9), (step_x, 0.45)]
+    roads = {"left": RoadSurface.flat(2.0, 0.4, 0.01, y0_m=0.6, mu=mu),
+             "right": RoadSurface.flat(2.0, 0.4, 0.01, y0_m=-1.0, mu=0.9)}
+    tyres = {w: TyreOnRoad(Tyre(tp), roads[w]) for w in WHEELS}
+    with Trailer(p, tyres, tp.vertical_stiffness_N_per_m, 0.3, 0.8, {"left": 0.0, "right": 0.0}) as tr:
+        run = tr.run(5 / 3.6, 1.2, 1e-3, locked_wheels=True)
+    assert run.stable, run.message
+    x = run.wheel_x_m["left"]
+    ratio = -run.wft["left"][:, 0] / run.wft["left"][:, 2]
+    before = (x > 0.55) & (x < step_x - 0.1)
+    after = x > step_x + 0.1
+    assert before.sum() > 50 and after.sum() > 50
+    assert np.median(ratio[before]) == pytest.approx(0.9, rel=0.02)
+    assert np.median(ratio[after]) == pytest.approx(0.45, rel=0.02)

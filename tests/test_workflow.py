@@ -127,7 +127,10 @@ def test_diagnosis_artefacts(generated):
     from roadtex.diagnosis.macro import read_report
     r = generated / "results"
     report = read_report(r / "diagnosis" / "macro.json")
-    assert set(report["channels"]) == {"fz_N", "fy_N"} and report["training_repeats"] == 2
+    # the test campaign's two channels and the skid channel of its four locked-wheel repeats
+    assert set(report["channels"]) == {"fz_N", "fy_N", "skid_mu"} and report["training_repeats"] == 2
+    assert [c["case"].split(":")[0] for c in report["channels"]["skid_mu"]["cases"]] == [
+        f"wft_trailer_5kmh_locked_r{k}" for k in range(1, 5)]
     for res in report["channels"].values():
         assert [c["training"] for c in res["cases"]] == [True, True, False, False]
         assert res["rounds"] and math.isfinite(res["error_before_pct"])
@@ -135,7 +138,7 @@ def test_diagnosis_artefacts(generated):
     # 2 tyre parameters + the ramp plate's friction + 1 term on each ramp
     assert len(list((r / "diagnosis" / "macro" / "sensitivity").glob("*/series.parquet"))) == 5
     table = pd.read_csv(r / "tables" / "diagnosis_macro.csv")
-    assert set(table["channel"]) == {"fz_N", "fy_N"} and table["accepted"].sum() == sum(
+    assert set(table["channel"]) == {"fz_N", "fy_N", "skid_mu"} and table["accepted"].sum() == sum(
         len(v["accepted"]) for v in report["channels"].values())
     ext = json.loads((r / "diagnosis" / "macro" / "extended" / "run.json").read_text())
     assert ext["stable"] and ext["sensor_gains"] == report["sensor_gains"]
@@ -165,6 +168,9 @@ def test_micro_diagnosis_artefacts(generated):
     hidden = scored.dropna(subset=["effect"])
     assert set(hidden["effect"]) == {"ramp_unevenness", "ramp_friction", "rubber_warmup"}
     assert set(hidden["verdict"]) <= {"found", "missed"}
+    # the ramp plate's friction: free rolling cannot show it, the locked-wheel repeats' skid channel does
+    friction = hidden[hidden["effect"] == "ramp_friction"]
+    assert (friction["verdict"] == "found").any() and set(friction["channel"].dropna()) <= {"skid_mu"}, friction
     for name, d in (("table6_concrete_displacement", 2), ("table8_paving_displacement", 3)):
         t = pd.read_csv(r / "tables" / f"{name}.csv")
         assert t[[f"disp{d}_diagnosed_pct", f"disp{d}_extended_pct"]].notna().all().all()

@@ -140,6 +140,12 @@ def test_the_diagnosis_is_planned_only_with_enough_repeats(tmp_path):
     # 2 tyre parameters + 1 friction probe + 8 terms on each of the 2 ramps
     assert counts.get("diagnosis_sensitivity") == 19, four.stdout
     assert counts.get("diagnose_macro") == counts.get("simulate_extended") == counts.get("plot_diagnosis") == 1
+    # the locked-wheel repeats: the model's locked baseline, the 2 tyre parameters and the friction probe
+    assert counts.get("diagnosis_skid_run") == 4, four.stdout
+    few = dry({"campaign": {"wft": {"locked_repeats": 3}}})
+    assert few.returncode == 0, few.stderr
+    assert "skid channel is skipped (3 locked-wheel repeats" in few.stderr
+    assert "diagnosis_skid_run" not in few.stdout
     bad = dry({"diagnosis": {"macro": {"tyre_resolution": "double"}}})
     assert bad.returncode != 0 and "no trailer run at 1 mm" in bad.stdout + bad.stderr
     assert not (tmp_path / "results").exists()

@@ -196,7 +196,8 @@ properties:
                     type: string
                     description: The wheel whose track crosses the section (one of wheels); the others roll beside it.
                   x_start_m: {type: number, description: Section x of the wheel centres at the first sample.}
-                  repeat: {type: integer, minimum: 1, description: Number of this pass among repeated runs over the section.}
+                  repeat: {type: integer, minimum: 1, description: Number of this pass among repeated runs over the section (free-rolling and locked-wheel runs are numbered separately).}
+                  brake: {enum: [free, locked], default: free, description: "How the wheels turned: free rolling (the default) or both locked by the brakes, sliding over the road (a locked-wheel skid run: the measured wheel's -Fx/Fz is the road's friction)."}
         - if: {properties: {instrument: {const: laser_scanner}}}
           then:
             required: [section, metadata, dx_mm, dy_mm]

@@ -205,7 +205,8 @@ def measured_run(campaign, measurement) -> tuple[pd.DataFrame, dict]:
         See :func:`measured_series`.
     meta : dict
         The keys simulations write (``vehicle`` is ``"measured"``; road and tyre
-        resolutions are None), the section's segments and the log's metadata.
+        resolutions are None), the section's segments and the log's metadata
+        (``brake``: ``free``, or ``locked`` for a locked-wheel skid run).
     """
     if measurement.instrument != "wheel_force_transducer":
         raise InputError(campaign.manifest_path, f"measurements[{measurement.id}].instrument",
@@ -218,7 +219,7 @@ def measured_run(campaign, measurement) -> tuple[pd.DataFrame, dict]:
         "file": str(measurement.path), "section": measurement.section, "road_resolution_mm": None,
         "tyre_resolution": None, "speed_kmh": float(md["speed_kmh"]), "sample_rate_Hz": float(md["sample_rate_Hz"]),
         "wheels": list(md["wheels"]), "measured_wheel": md["wheel_on_section"], "repeat": int(md["repeat"]),
-        "x_start_m": float(md["x_start_m"]),
+        "x_start_m": float(md["x_start_m"]), "brake": md.get("brake", "free"),
         "segments": [dict(s) for s in campaign.sections[measurement.section]["segments"]],
         "stable": True, "message": "measured",
     }

@@ -34,6 +34,19 @@ extension of every accepted physical cause is turned back into a
 which the workflow re-simulates: that run is the "extended" column of
 Table 4.
 
+Locked-wheel (skid) runs
+------------------------
+A towed tyre rolling straight barely slides, so free-rolling runs cannot show
+a change of friction (docs/diagnosis.md). With both wheels locked the tyre
+slides and the measured wheel's ``-Fx / Fz`` *is* the road's friction
+coefficient along the run (the locked-wheel skid test's principle). Given
+locked repeats (``skid`` of :func:`run_macro_diagnosis`), their own baseline
+and their own sensitivity runs (:func:`skid_runs`: the tyre re-fit's and the
+friction surfaces'), the channel :data:`SKID_CHANNEL` is diagnosed with the
+baseline re-fit as the bar and one ``surface_friction[<s>]`` per configured
+surface; a friction accepted there is the extended model's when it gains most
+there (:func:`extended_model`).
+
 Nothing here knows the virtual site: it reads the runs' series and metadata
 (docs/formats.md) and the campaign's segments.
 """
@@ -54,10 +67,12 @@ from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model", "macro_candidates", "macro_cases", "run_macro_diagnosis",
-           "sensitivity_runs"]
+__all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
+           "macro_candidates", "macro_cases", "run_macro_diagnosis", "sensitivity_runs", "skid_runs", "with_skid_mu"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
+#: The locked-wheel runs' channel: the measured wheel's sliding friction ``-Fx / Fz``.
+SKID_CHANNEL = "skid_mu"
 #: The enveloping candidate's sensitivity runs: the belt's bending stiffness times and divided by the probe.
 ENVELOPING_RUNS = ("env-up", "env-down")
 #: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
@@ -114,6 +129,44 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
         for name, f in zip(ENVELOPING_RUNS, (float(probe), 1.0 / float(probe))):
             out[name] = {"tyre_factors": {ENVELOPING_PARAMETER: f}}
     return out
+
+
+def skid_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
+    """The sensitivity runs the locked-wheel runs need: the tyre re-fit's and the friction surfaces'
+    (a subset of :func:`sensitivity_runs`, simulated with the wheels locked)."""
+    return {n: e for n, e in sensitivity_runs(cfg, segments).items() if n.startswith(("tyre-", "mu-"))}
+
+
+def with_skid_mu(series: pd.DataFrame, wheel: str) -> pd.DataFrame:
+    """The series with ``<wheel>_skid_mu = -Fx / Fz`` of that wheel (NaN where it carries no load)."""
+    fx, fz = (series[f"{wheel}_{c}"].to_numpy(dtype=np.float64) for c in ("fx_N", "fz_N"))
+    out = series.copy()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[f"{wheel}_{SKID_CHANNEL}"] = np.where(fz > 0, -fx / fz, np.nan)
+    return out
+
+
+def _skid_cases(skid: Mapping, cfg: Mapping, comparison: Mapping) -> list[Case]:
+    sim, sim_meta = skid["baseline"]
+    wheel = sim_meta["measured_wheel"]
+    measured = [(with_skid_mu(s, m["measured_wheel"]), m) for s, m in skid["measured"]]
+    sens = {n: with_skid_mu(s, wheel) for n, s in skid["sensitivities"].items()}
+    return macro_cases(measured, (with_skid_mu(sim, wheel), sim_meta), sens, SKID_CHANNEL,
+                       int(cfg["training_repeats"]), comparison)
+
+
+def _skid_candidates(cfg: Mapping, runs: Mapping[str, dict]) -> tuple[list, LinearisedRefit]:
+    tyre = [n for n in runs if n.startswith("tyre-")]
+    baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
+                                      for n in tyre})
+    return [_friction_candidate(cfg, surface) for surface in cfg["friction_surfaces"]], baseline
+
+
+def _friction_candidate(cfg: Mapping, surface: str) -> LinearisedCause:
+    a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"], DEFAULT_MU)
+    return LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
+                           "steps of Fx/Fy (a locked wheel's -Fx/Fz) tied to the surface, repeatable", surface,
+                           bounds={f"mu-{surface}": a_bounds})
 
 
 def _check_candidate_config(cfg: Mapping, trailer: Mapping | None) -> None:
@@ -437,11 +490,7 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
     cands = [Gain(ratio=float(cfg["gain_segment_ratio"]))]
     cands += [Crosstalk(src, float(cfg["crosstalk_max"]), float(cfg["gain_segment_ratio"]))
               for src in cfg["crosstalk_sources"] if src != channel]
-    for surface in cfg["friction_surfaces"]:
-        a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"], DEFAULT_MU)
-        cands.append(LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
-                                     "steps of Fx/Fy tied to the surface, repeatable", surface,
-                                     bounds={f"mu-{surface}": a_bounds}))
+    cands += [_friction_candidate(cfg, surface) for surface in cfg["friction_surfaces"]]
     # A term's height stays within the configured amplitude: a larger fit is not a hand-made ramp.
     a_max = float(cfg["profile_max_amplitude_mm"]) / float(cfg["profile_probe_mm"])
     for surface in cfg["profile_surfaces"]:
@@ -547,8 +596,14 @@ def _covered(cases, segments, cfg):
 
 
 def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataFrame], segments, cfg: Mapping,
-                        comparison: Mapping, *, z: float, min_gain_pct: float, max_causes: int) -> dict:
+                        comparison: Mapping, *, z: float, min_gain_pct: float, max_causes: int,
+                        skid: Mapping | None = None) -> dict:
     """The diagnosis of every configured channel (see the module notes).
+
+    ``skid``: locked-wheel repeats, ``{"measured": [(series, meta), ...],
+    "baseline": (series, meta), "sensitivities": {name: series}}`` with the
+    runs of :func:`skid_runs`, all with the wheels locked; their channel
+    :data:`SKID_CHANNEL` is diagnosed after the others.
 
     Returns
     -------
@@ -599,6 +654,22 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
                          "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
         results[channel] = res
     out["channels"] = {c: results[c] for c in channels}
+    if skid is not None:
+        runs_skid = skid_runs(cfg, segments)
+        missing = set(runs_skid) - set(skid["sensitivities"])
+        if missing:
+            raise ValueError(f"locked-wheel sensitivity runs missing: {sorted(missing)}")
+        cases = _skid_cases(skid, cfg, comparison)
+        cands, base = _skid_candidates(cfg, runs_skid)
+        res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+        for v in res["rounds"]:
+            v["physical"] = _physical(v, cfg, runs_skid, segments) if v["params"] else {}
+        by_round = {(v["round"], v["name"]): v["physical"] for v in res["rounds"]}
+        for v in res["accepted"]:
+            v["physical"] = by_round[(v["round"], v["name"])]
+        res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
+                         "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
+        out["channels"][SKID_CHANNEL] = res
     out["extension"], out["sensor_gains"], out["sensor_crosstalk"] = extended_model(out["channels"], cfg)
     return out
 

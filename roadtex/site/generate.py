@@ -66,7 +66,16 @@ def parts(cfg: dict) -> list[str]:
     """Names of the campaign's parts, each a separate generation job."""
     stereo = list(cfg["stereo_rig"]["sections"])
     return (["core"] + (["stereo_calibration"] + [f"stereo_{s}" for s in stereo] if stereo else [])
-            + [f"wft_{k}" for k in trailer_runs.repeats(cfg)] + micro_campaign.parts(cfg))
+            + [f"wft_{k}" for k in trailer_runs.repeats(cfg)]
+            + [f"wft_locked_{k}" for k in trailer_runs.repeats(cfg, "locked")] + micro_campaign.parts(cfg))
+
+
+def _wft_part(part: str) -> tuple[str, int]:
+    """``(brake, repeat)`` of a trailer-run part: ``wft_<k>`` (free rolling) or ``wft_locked_<k>``."""
+    rest = part.removeprefix("wft_")
+    if rest.startswith("locked_"):
+        return "locked", int(rest.removeprefix("locked_"))
+    return "free", int(rest)
 
 
 def campaign_files(cfg: dict, part: str | None = None) -> list[str]:
@@ -90,8 +99,8 @@ def campaign_files(cfg: dict, part: str | None = None) -> list[str]:
     if part.startswith("micro_"):
         return micro_campaign.part_files(cfg, part)
     if part.startswith("wft_"):
-        k = int(part.removeprefix("wft_"))
-        return [trailer_runs.log_file(cfg, k), *trailer_runs.truth_files(cfg, k)]
+        brake, k = _wft_part(part)
+        return [trailer_runs.log_file(cfg, k, brake), *trailer_runs.truth_files(cfg, k, brake)]
     section = part.removeprefix("stereo_")
     return [f"{stereo.stereo_dir(section)}/pairs.csv", f"{TRUTH_DIR}/stereo/{section}_poses.csv"]
 
@@ -151,8 +160,9 @@ def _write_core(cfg: dict, out: Path) -> None:
             "metadata": {"calibration": "stereo_calibration", "mount_height_m": st["mount_height_m"],
                          "odometry": "odometry_m: along-track rig position from the start mark plus the wheel encoder"},
         })
-    for k in trailer_runs.repeats(cfg):
-        measurements.append(trailer_runs.manifest_entry(cfg, k))
+    for brake in trailer_runs.BRAKES:
+        for k in trailer_runs.repeats(cfg, brake):
+            measurements.append(trailer_runs.manifest_entry(cfg, k, brake))
     measurements += micro_campaign.manifest_entries(cfg, site)
     for name, sec in site.items():
         d = derived.setdefault(name, {})
@@ -215,7 +225,8 @@ def _write_part(cfg: dict, out: Path, part: str, progress=None) -> None:
         site = build_site(cfg, seed)
         stereo.write_road_run(cfg["stereo_rig"], seed, site[name], SITE_SECTIONS.index(name), out, progress)
     elif part in parts(cfg) and part.startswith("wft_"):
-        trailer_runs.write_run(cfg, int(part.removeprefix("wft_")), out, _steps(progress))
+        brake, k = _wft_part(part)
+        trailer_runs.write_run(cfg, k, out, _steps(progress), brake)
     elif part in micro_campaign.parts(cfg):
         micro_campaign.write_part(cfg, part, out, progress)
     else:

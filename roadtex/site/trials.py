@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from roadtex.campaign.wft import measured_series, read_wft_csv
-from roadtex.diagnosis.macro import run_macro_diagnosis, sensitivity_runs
+from roadtex.diagnosis.macro import run_macro_diagnosis, sensitivity_runs, skid_runs
 from roadtex.site.instruments import trailer_runs
 from roadtex.site.instruments.wft import write_wft_csv
 from roadtex.site.sections import build_site
@@ -69,14 +69,17 @@ class TrialSite:
     sensitivities: dict
     repeats: int
     criteria: dict
+    skid_baseline: tuple | None = None
+    skid_sensitivities: dict | None = None
 
     def measured(self, effects: list, workdir: str | Path | None = None,
-                 draw: int = 0) -> list[tuple[pd.DataFrame, dict]]:
+                 draw: int = 0, brake: str = "free") -> list[tuple[pd.DataFrame, dict]]:
         """The repeats of the world with ``effects``, each written as a log and read back as processing does.
 
         ``draw`` selects another set of repeats of the same block (their noise,
         lateral tracks and start marks come from the repeat numbers
         ``draw * repeats + 1 ...``); they are numbered 1 ... ``repeats`` here.
+        ``brake="locked"``: the locked-wheel repeats (their own draws).
         """
         camp = copy.deepcopy(self.campaign)
         camp["wft"]["effects"] = list(effects)
@@ -84,8 +87,8 @@ class TrialSite:
             runs = []
             for r in range(1, self.repeats + 1):
                 number = int(draw) * self.repeats + r
-                log = trailer_runs.record_run(camp, number)[0]
-                md = trailer_runs.manifest_entry(camp, number)["metadata"]
+                log = trailer_runs.record_run(camp, number, brake=brake)[0]
+                md = trailer_runs.manifest_entry(camp, number, brake)["metadata"]
                 path = Path(tmp) / f"r{r}.csv"
                 write_wft_csv(log, path)
                 series = measured_series(read_wft_csv(path, md["wheels"], md["sample_rate_Hz"]), md)
@@ -93,24 +96,31 @@ class TrialSite:
                                       "measurement": f"r{r}"}))
         return runs
 
-    def diagnose(self, measured, diagnosis: dict | None = None) -> dict:
+    def diagnose(self, measured, diagnosis: dict | None = None, locked=None) -> dict:
         """The macro diagnosis of ``measured`` with the study's criteria (``config["diagnosis"]``
-        as given to :func:`trial_site`, or ``diagnosis``)."""
+        as given to :func:`trial_site`, or ``diagnosis``); ``locked``: locked-wheel repeats
+        (:meth:`measured` with ``brake="locked"``; the site made with ``locked=True``)."""
         d = self.criteria if diagnosis is None else diagnosis
+        skid = None
+        if locked is not None:
+            if self.skid_baseline is None:
+                raise ValueError("this trial site has no locked-wheel model runs (trial_site(..., locked=True))")
+            skid = {"measured": locked, "baseline": self.skid_baseline, "sensitivities": self.skid_sensitivities}
         return run_macro_diagnosis(measured, self.baseline, self.sensitivities, self.segments, self.macro,
                                    self.vehicle["comparison"], z=d["significance_z"], min_gain_pct=d["min_gain_pct"],
-                                   max_causes=d["max_causes"])
+                                   max_causes=d["max_causes"], skid=skid)
 
 
 def trial_site(campaign: dict, vehicle: dict, diagnosis: dict, seed: int, repeats: int = 4,
-               tyre_resolution: str = "standard", macro: dict | None = None) -> TrialSite:
+               tyre_resolution: str = "standard", macro: dict | None = None, locked: bool = False) -> TrialSite:
     """A trial site from a campaign, vehicle and diagnosis config (``config["campaign"]``,
     ``config["vehicle"]``, ``config["diagnosis"]``; its ``macro`` through :func:`trial_macro_config`,
     with ``macro`` on top).
 
     The measured world records at 4 kHz with the model's tyre resolution; the
     model runs over the block's true 1 mm grid (no measurement error) and
-    starts where the measured runs start.
+    starts where the measured runs start. ``locked``: the model's locked-wheel
+    baseline and sensitivity runs too (:func:`~roadtex.diagnosis.macro.skid_runs`).
     """
     camp = copy.deepcopy(campaign)
     camp["seed"] = int(seed)
@@ -125,12 +135,16 @@ def trial_site(campaign: dict, vehicle: dict, diagnosis: dict, seed: int, repeat
                 for s in block.segments]
     speed = float(camp["wft"]["speed_kmh"])
 
-    def simulate(ext=None):
+    def simulate(ext=None, locked_wheels=False):
         return run_from_config("trailer", grid, segments, veh, speed, tyre_resolution,
-                               extension=ModelExtension.from_dict(ext))
+                               extension=ModelExtension.from_dict(ext), locked_wheels=locked_wheels)
 
     baseline = simulate()
     macro = trial_macro_config(diagnosis["macro"], macro)
     sens = {name: simulate(ext)[0] for name, ext in sensitivity_runs(macro, segments).items()}
     criteria = {k: diagnosis[k] for k in ("significance_z", "min_gain_pct", "max_causes")}
-    return TrialSite(camp, veh, macro, segments, baseline, sens, int(repeats), criteria)
+    skid_base = skid_sens = None
+    if locked:
+        skid_base = simulate(locked_wheels=True)
+        skid_sens = {name: simulate(ext, True)[0] for name, ext in skid_runs(macro, segments).items()}
+    return TrialSite(camp, veh, macro, segments, baseline, sens, int(repeats), criteria, skid_base, skid_sens)

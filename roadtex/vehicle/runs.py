@@ -233,13 +233,14 @@ def simulate_quarter_car(grid: RoadGrid, params: QuarterCarParams, tyre_params: 
 def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: TrailerParams, tyre_params: TyreParams,
                      speed_kmh: float, settings: SimulationSettings, start_x_m: float, end_x_m: float,
                      left_track_y_m: float, progress=None, left_runout: RadialRunout | None = None,
-                     left_start_angle_rad: float = 0.0) -> tuple[pd.DataFrame, dict]:
+                     left_start_angle_rad: float = 0.0, locked_wheels: bool = False) -> tuple[pd.DataFrame, dict]:
     """Tow the trailer with its left wheel on ``left_road`` (along ``left_track_y_m``)
     and its right wheel on ``right_road``; ``start_x_m``/``end_x_m`` refer to the axle.
 
     The series' ``distance_m`` is the left (measured) wheel's ``x``. ``left_runout``:
     a radial run-out of the left tyre against its wheel angle, which starts at
-    ``left_start_angle_rad`` (:mod:`roadtex.vehicle.runout`).
+    ``left_start_angle_rad`` (:mod:`roadtex.vehicle.runout`). ``locked_wheels``:
+    both wheels braked to a stop, sliding (the skid test, :meth:`Trailer.run`).
     """
     if speed_kmh <= 0:
         raise ValueError(f"speed_kmh must be > 0, got {speed_kmh}")
@@ -263,7 +264,7 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
         run = tr.run(v, duration, dt, max_travel_m=settings.max_suspension_travel_m,
                      max_tilt_rad=math.radians(settings.max_tilt_deg),
                      max_hitch_error_m=settings.max_hitch_error_mm * 1e-3, progress=progress,
-                     wheel_start_angle_rad={"left": float(left_start_angle_rad)})
+                     wheel_start_angle_rad={"left": float(left_start_angle_rad)}, locked_wheels=bool(locked_wheels))
     wall = time.perf_counter() - wall
     series = _series(run.time_s, WHEELS, run.wheel_x_m, run.wheel_angle_rad, run.wft, run.in_contact, "left", n_sub)
     simulated = float(run.time_s.size * dt)
@@ -276,7 +277,7 @@ def simulate_trailer(left_road: RoadSurface, right_road: RoadSurface, params: Tr
         out_of_grid_fraction={w: float(tyres[w].road.out_of_grid_queries / max(tyres[w].road.queries, 1))
                               for w in WHEELS},
         left_runout_m=None if left_runout is None else [list(c) for c in left_runout.coefficients_m],
-        left_start_angle_rad=float(left_start_angle_rad),
+        left_start_angle_rad=float(left_start_angle_rad), locked_wheels=bool(locked_wheels),
         vehicle_parameters=dataclasses.asdict(params), tyre_parameters=dataclasses.asdict(tyre_params))
     return series, meta
 

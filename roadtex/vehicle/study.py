@@ -45,7 +45,7 @@ def section_length_m(segments: list[dict]) -> float:
 
 def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dict, speed_kmh: float,
                     tyre_resolution: str, progress=None,
-                    extension: ModelExtension | None = None) -> tuple[pd.DataFrame, dict]:
+                    extension: ModelExtension | None = None, locked_wheels: bool = False) -> tuple[pd.DataFrame, dict]:
     """One run of the study.
 
     Parameters
@@ -63,6 +63,9 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
     extension : ModelExtension, optional
         A change of the model (a sensitivity run or the diagnosis's extended
         model; :mod:`roadtex.vehicle.extension`), recorded in the metadata.
+    locked_wheels : bool
+        The trailer towed with both wheels locked (a skid run); the quarter car
+        has no such run.
 
     Returns
     -------
@@ -80,6 +83,8 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         y = _track_y(grid, rc["track_y_m"])
         if ext.surface_mu:
             raise ValueError("a quarter-car run has one friction coefficient: surface_mu does not apply")
+        if locked_wheels:
+            raise ValueError("locked_wheels applies to the trailer (a towed skid run), not to the quarter car")
         if ext.axle_mode or ext.wheel_runout:
             raise ValueError("axle_mode and wheel_runout apply to the trailer (its axle, its measured wheel), "
                              "not to the quarter car")
@@ -97,7 +102,7 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         right = flat_track(z_flat, start, end, y - trailer.track_m)
         left = road_surface(ext.grid(grid, segments), mu=ext.mu(segments, DEFAULT_MU))
         series, meta = simulate_trailer(left, right, trailer, tyre, speed_kmh, settings, start, end, y,
-                                        progress=progress, left_runout=ext.runout())
+                                        progress=progress, left_runout=ext.runout(), locked_wheels=locked_wheels)
         meta["flat_track_height_m"] = z_flat
         meta["levelling"] = fit if rc["level"] else None
     meta["tyre_resolution"] = tyre_resolution

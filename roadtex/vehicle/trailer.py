@@ -40,6 +40,9 @@ _CARRIER_MAX_FORCE_N = 1e7
 # ../shared/notes/pybullet.md: the constraint default of 500 N cannot hold a trailer.
 _HITCH_MAX_FORCE_N = 1e7
 _MAX_JOINT_VELOCITY = 1e4
+# A locked wheel's brake: a joint motor at zero speed with this torque limit (a tyre's friction moment
+# about the axle is at most mu Fz r, a few kN m).
+_BRAKE_MAX_TORQUE_N_M = 1e7
 # Inertia of a hub link (its vertical motion only matters; any small positive value).
 _HUB_INERTIA_KG_M2 = 0.1
 # Lever arm of the force couple that applies a tyre moment (any length gives the
@@ -386,11 +389,17 @@ class Trailer:
 
     def run(self, speed_m_s: float, duration_s: float, dt_s: float, max_travel_m: float = 0.15,
             max_tilt_rad: float = 0.5, max_hitch_error_m: float = 0.01, progress=None,
-            wheel_start_angle_rad: dict | None = None) -> VehicleRun:
+            wheel_start_angle_rad: dict | None = None, locked_wheels: bool = False) -> VehicleRun:
         """Tow at constant speed for ``duration_s``; record every step.
 
         ``wheel_start_angle_rad``: each wheel's joint angle at the start (0 by
         default; it matters only to a tyre that is not round, a run-out).
+
+        ``locked_wheels``: both wheels held at their start angle (a joint
+        motor at zero speed), so the tyres slide over the road and the
+        longitudinal force is the friction, ``Fx = -mu Fz``: the locked-wheel
+        skid test (ASTM E274's principle), which shows a change of friction
+        that free rolling cannot.
 
         The run stops early, flagged unstable, when a state is not finite, a
         suspension travels more than ``max_travel_m`` from its static position,
@@ -402,8 +411,11 @@ class Trailer:
         pb.resetBaseVelocity(self.body, [speed_m_s, 0, 0], [0, 0, 0], physicsClientId=c)
         start = wheel_start_angle_rad or {}
         for w in WHEELS:
-            pb.resetJointState(self.body, self.wheel_link[w], float(start.get(w, 0.0)),
-                               speed_m_s / self.tyres[w].radius_m, physicsClientId=c)
+            spin = 0.0 if locked_wheels else speed_m_s / self.tyres[w].radius_m
+            pb.resetJointState(self.body, self.wheel_link[w], float(start.get(w, 0.0)), spin, physicsClientId=c)
+            # A brake that holds: the motor's limit far above any tyre's friction moment about the axle.
+            pb.setJointMotorControl2(self.body, self.wheel_link[w], pb.VELOCITY_CONTROL, targetVelocity=0.0,
+                                     force=_BRAKE_MAX_TORQUE_N_M if locked_wheels else 0.0, physicsClientId=c)
         pb.resetJointState(self.tow, 0, pb.getJointState(self.tow, 0, physicsClientId=c)[0], speed_m_s,
                            physicsClientId=c)
         pb.setJointMotorControl2(self.tow, 0, pb.VELOCITY_CONTROL, targetVelocity=speed_m_s,

@@ -244,24 +244,32 @@ VEHICLE_SECTIONS = {
 }
 TYRE_RESOLUTIONS = ["half", "standard", "double"]
 
+# Every trailer log (free-rolling and locked-wheel) by measurement id, and each one's brake.
 if GENERATED:
     from roadtex.site.instruments import trailer_runs as _trailer_runs
 
-    _WFT = {
-        _trailer_runs.manifest_entry(SITE_CONFIG, k)["id"]: (
-            f"{CAMPAIGN_DIR}/{_trailer_runs.log_file(SITE_CONFIG, k)}"
-        )
-        for k in _trailer_runs.repeats(SITE_CONFIG)
-    }
+    _WFT, _BRAKE = {}, {}
+    for _b in _trailer_runs.BRAKES:
+        for _k in _trailer_runs.repeats(SITE_CONFIG, _b):
+            _id = _trailer_runs.manifest_entry(SITE_CONFIG, _k, _b)["id"]
+            _WFT[_id] = f"{CAMPAIGN_DIR}/{_trailer_runs.log_file(SITE_CONFIG, _k, _b)}"
+            _BRAKE[_id] = _b
 else:
-    _WFT = {
-        m.id: str(m.path)
+    _runs = [
+        m
         for m in (
             _CAMPAIGN.wheel_force_runs(TRAILER_SECTION) if TRAILER_SECTION else []
         )
         if m.metadata["vehicle"] == "trailer"
-    }
-WFT_RUNS = sorted(_WFT) if TRAILER_SECTION else []
+    ]
+    _WFT = {m.id: str(m.path) for m in _runs}
+    _BRAKE = {m.id: m.metadata.get("brake", "free") for m in _runs}
+# Free-rolling runs are the thesis's (Table 4, the diagnosis's channels); locked-wheel runs
+# only feed the diagnosis's skid channel.
+WFT_RUNS = sorted(m for m in _WFT if _BRAKE[m] == "free") if TRAILER_SECTION else []
+WFT_LOCKED_RUNS = (
+    sorted(m for m in _WFT if _BRAKE[m] == "locked") if TRAILER_SECTION else []
+)
 
 
 def wft_file(wildcards):
@@ -331,10 +339,11 @@ def vehicle_run_files():
     ]
 
 
-def measured_run_files():
+def measured_run_files(runs=None):
+    """The processed series of the free-rolling trailer runs (or of ``runs``)."""
     return [
         f"results/vehicle/measured/{m}/{f}"
-        for m in WFT_RUNS
+        for m in (WFT_RUNS if runs is None else runs)
         for f in ("series.parquet", "run.json")
     ]
 
@@ -587,7 +596,7 @@ wildcard_constraints:
 
 # ----------------------------------------------------------------- diagnosis stage
 
-from roadtex.diagnosis.macro import sensitivity_runs as _sensitivity_runs
+from roadtex.diagnosis.macro import sensitivity_runs as _sensitivity_runs, skid_runs as _skid_runs
 
 DIAGNOSIS = config["diagnosis"]
 DIAG_MACRO = DIAGNOSIS["macro"]
@@ -630,7 +639,17 @@ def _macro_plan():
             f"with the {DIAG_MACRO['tyre_resolution']} tyre to diagnose (Table 4 uses the standard tyre)"
         )
     base = f"results/vehicle/trailer/{res}mm_{speed}kmh_{DIAG_MACRO['tyre_resolution']}"
-    return {"res": res, "speed": speed, "baseline": base, "runs": runs}, ""
+    # Locked-wheel runs join as the skid channel when there are enough of them to fit and judge.
+    skid = {}
+    if len(WFT_LOCKED_RUNS) >= need:
+        skid = {"baseline": {}, **_skid_runs(DIAG_MACRO, _trailer_segments())}
+    elif WFT_LOCKED_RUNS:
+        print(
+            f"roadtex: the diagnosis's skid channel is skipped ({len(WFT_LOCKED_RUNS)} locked-wheel "
+            f"repeats; it needs training_repeats + 2 = {need})",
+            file=sys.stderr,
+        )
+    return {"res": res, "speed": speed, "baseline": base, "runs": runs, "skid": skid}, ""
 
 
 MACRO_PLAN, MACRO_SKIPPED = _macro_plan()
@@ -642,6 +661,16 @@ def macro_sensitivity_files():
     return [
         f"results/diagnosis/macro/sensitivity/{r}/{f}"
         for r in MACRO_PLAN["runs"]
+        for f in ("series.parquet", "run.json")
+    ]
+
+
+def skid_run_files():
+    """The model's locked-wheel runs: the baseline and the skid channel's sensitivities (none
+    without enough locked-wheel repeats)."""
+    return [
+        f"results/diagnosis/macro/skid/{r}/{f}"
+        for r in MACRO_PLAN["skid"]
         for f in ("series.parquet", "run.json")
     ]
 

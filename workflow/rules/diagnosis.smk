@@ -22,6 +22,31 @@ if MACRO_PLAN is not None:
             speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
             tyre=DIAG_MACRO["tyre_resolution"],
             res=lambda w: float(MACRO_PLAN["res"]),
+            locked=False,
+        script:
+            "../../scripts/simulate_extension.py"
+
+    # The model's locked-wheel (skid) runs for the skid channel: its baseline and the
+    # sensitivities the channel's candidates need, one job each.
+    rule diagnosis_skid_run:
+        input:
+            manifest=MANIFEST,
+            grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
+        output:
+            series="results/diagnosis/macro/skid/{run}/series.parquet",
+            meta="results/diagnosis/macro/skid/{run}/run.json",
+        log:
+            "results/logs/diagnosis_skid_run/{run}.log",
+        benchmark:
+            "results/benchmarks/diagnosis_skid_run/{run}.tsv"
+        params:
+            extension=lambda w: MACRO_PLAN["skid"][w.run],
+            section=TRAILER_SECTION,
+            vehicle=VEHICLE,
+            speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
+            tyre=DIAG_MACRO["tyre_resolution"],
+            res=lambda w: float(MACRO_PLAN["res"]),
+            locked=True,
         script:
             "../../scripts/simulate_extension.py"
 
@@ -32,6 +57,8 @@ if MACRO_PLAN is not None:
             ],
             measured=measured_run_files(),
             sensitivities=macro_sensitivity_files(),
+            skid_measured=measured_run_files(WFT_LOCKED_RUNS if MACRO_PLAN["skid"] else []),
+            skid_runs=skid_run_files(),
         output:
             report="results/diagnosis/macro.json",
             csv="results/tables/diagnosis_macro.csv",
@@ -67,6 +94,7 @@ if MACRO_PLAN is not None:
             speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
             tyre=DIAG_MACRO["tyre_resolution"],
             res=lambda w: float(MACRO_PLAN["res"]),
+            locked=False,
         script:
             "../../scripts/simulate_extension.py"
 

@@ -191,6 +191,7 @@ properties:
         additionalProperties: false
         properties:
           repeats: {type: integer, minimum: 0, default: 4, description: "Runs recorded (0 leaves the wheel forces out of the campaign); each is its own generation job. The macro diagnosis needs diagnosis.macro.training_repeats + 2."}
+          locked_repeats: {type: integer, minimum: 0, default: 0, description: "Locked-wheel (skid) runs recorded besides: both wheels braked to a stop and the trailer towed over the block at the same speed, so the tyres slide and the measured wheel's -Fx/Fz is the road's friction (a change of friction that free rolling cannot show). Each is its own generation job; the macro diagnosis uses them (their skid_mu channel) when there are training_repeats + 2."}
           speed_kmh: {type: number, exclusiveMinimum: 0, default: 5, description: Towing speed (the thesis's 5 km/h).}
           tyre_resolution: {enum: [half, standard, double], default: double, description: Tyre resolution of the measured world's simulation.}
           true_road_step_mm: {type: number, exclusiveMinimum: 0, default: 1.0, description: Grid step of the true road the measured world's tyre rolls on.}

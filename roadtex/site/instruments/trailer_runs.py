@@ -52,46 +52,60 @@ _FLOOR_HALF_WIDTH_M = 0.2
 _FLOOR_MARGIN_M = 0.5
 # Child seeds of a repeat, in order (adding one later leaves the others unchanged).
 _SEED_STREAMS = ("track", "start_mark", "sensor", "effects", "wheel_angle")
+#: How a run's wheels turn: free rolling, or locked by the brakes (sliding: the skid test).
+BRAKES = ("free", "locked")
 
 
-def run_id(cfg: dict, repeat: int) -> str:
-    """Name of a repeat's log: ``trailer_<speed>kmh_r<k>``."""
-    return f"trailer_{cfg['wft']['speed_kmh']:g}kmh_r{repeat}"
+def _brake(brake: str) -> str:
+    if brake not in BRAKES:
+        raise ValueError(f"a trailer run's brake must be one of {', '.join(BRAKES)}, got {brake!r}")
+    return brake
 
 
-def repeats(cfg: dict) -> list[int]:
-    return list(range(1, int(cfg["wft"]["repeats"]) + 1))
+def run_id(cfg: dict, repeat: int, brake: str = "free") -> str:
+    """Name of a repeat's log: ``trailer_<speed>kmh_r<k>``, a locked-wheel one ``trailer_<speed>kmh_locked_r<k>``."""
+    tag = "_locked" if _brake(brake) == "locked" else ""
+    return f"trailer_{cfg['wft']['speed_kmh']:g}kmh{tag}_r{repeat}"
 
 
-def log_file(cfg: dict, repeat: int) -> str:
-    return f"{WFT_DIR}/{run_id(cfg, repeat)}.csv"
+def repeats(cfg: dict, brake: str = "free") -> list[int]:
+    """The repeat numbers of the free-rolling runs (``wft.repeats``) or the locked-wheel ones
+    (``wft.locked_repeats``, 0 by default)."""
+    key = "locked_repeats" if _brake(brake) == "locked" else "repeats"
+    return list(range(1, int(cfg["wft"].get(key, 0)) + 1))
 
 
-def truth_files(cfg: dict, repeat: int) -> list[str]:
-    rid = run_id(cfg, repeat)
+def log_file(cfg: dict, repeat: int, brake: str = "free") -> str:
+    return f"{WFT_DIR}/{run_id(cfg, repeat, brake)}.csv"
+
+
+def truth_files(cfg: dict, repeat: int, brake: str = "free") -> list[str]:
+    rid = run_id(cfg, repeat, brake)
     return [f"{TRUTH_DIR}/{WFT_DIR}/{rid}.parquet", f"{TRUTH_DIR}/{WFT_DIR}/{rid}.json"]
 
 
-def _streams(seed: int, repeat: int) -> dict:
-    seqs = np.random.SeedSequence([seed, 7, repeat]).spawn(len(_SEED_STREAMS))
+def _streams(seed: int, repeat: int, brake: str = "free") -> dict:
+    # A locked run has streams of its own; the free runs' are those they always had.
+    key = [seed, 7, repeat] + ([1] if _brake(brake) == "locked" else [])
+    seqs = np.random.SeedSequence(key).spawn(len(_SEED_STREAMS))
     return {name: np.random.default_rng(s) for name, s in zip(_SEED_STREAMS, seqs)}
 
 
-def _start_mark(cfg: dict, repeat: int) -> tuple[float, float]:
+def _start_mark(cfg: dict, repeat: int, brake: str = "free") -> tuple[float, float]:
     """True axle start and the start mark the log reports (light-gate error)."""
     w = cfg["wft"]
-    rng = _streams(int(cfg["seed"]), repeat)["start_mark"]
+    rng = _streams(int(cfg["seed"]), repeat, brake)["start_mark"]
     true_x = float(w["start_x_m"])
     return true_x, true_x + float(w.get("start_mark_sd_mm", 0.0)) * 1e-3 * float(rng.standard_normal())
 
 
-def manifest_entry(cfg: dict, repeat: int) -> dict:
+def manifest_entry(cfg: dict, repeat: int, brake: str = "free") -> dict:
     """The manifest record of a repeat (written by the campaign's core part)."""
     w = cfg["wft"]
-    _, mark = _start_mark(cfg, repeat)
-    return {
-        "id": f"wft_{run_id(cfg, repeat)}", "instrument": "wheel_force_transducer", "section": SECTION,
-        "file": log_file(cfg, repeat), "format": "wft_csv",
+    _, mark = _start_mark(cfg, repeat, brake)
+    entry = {
+        "id": f"wft_{run_id(cfg, repeat, brake)}", "instrument": "wheel_force_transducer", "section": SECTION,
+        "file": log_file(cfg, repeat, brake), "format": "wft_csv",
         "units": {"force": "N", "moment": "N m", "angle": "rad", "time": "s"},
         "metadata": {
             "vehicle": "trailer", "speed_kmh": float(w["speed_kmh"]),
@@ -101,6 +115,9 @@ def manifest_entry(cfg: dict, repeat: int) -> dict:
             "start": "x_start_m: axle at the first sample, from the light-gate start mark",
         },
     }
+    if brake == "locked":
+        entry["metadata"]["brake"] = "locked"
+    return entry
 
 
 @dataclasses.dataclass
@@ -376,10 +393,10 @@ def _true_roads(cfg: dict, left_y_m: float, track_m: float) -> tuple[RoadSurface
     return left, right, list(block.segments)
 
 
-def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
+def measured_world(cfg: dict, repeat: int, brake: str = "free") -> tuple[MeasuredWorld, list[dict]]:
     """The world of one repeat with its effects applied."""
     w = cfg["wft"]
-    rngs = _streams(int(cfg["seed"]), repeat)
+    rngs = _streams(int(cfg["seed"]), repeat, brake)
     trailer = TrailerParams.from_config(cfg["trailer"])
     tyre = TyreParams.from_config({**cfg.get("tyre", {}), "resolution": w["tyre_resolution"]})
     left_y = float(w["track_y_sd_mm"]) * 1e-3 * float(rngs["track"].standard_normal())
@@ -394,37 +411,43 @@ def measured_world(cfg: dict, repeat: int) -> tuple[MeasuredWorld, list[dict]]:
     return world, applied
 
 
-def record_run(cfg: dict, repeat: int, progress=None) -> tuple[pd.DataFrame, pd.DataFrame, MeasuredWorld, list, dict]:
-    """Simulate and record one repeat: ``(log, true series, world, effects applied, simulation metadata)``."""
+def record_run(cfg: dict, repeat: int, progress=None,
+               brake: str = "free") -> tuple[pd.DataFrame, pd.DataFrame, MeasuredWorld, list, dict]:
+    """Simulate and record one repeat: ``(log, true series, world, effects applied, simulation metadata)``.
+
+    ``brake``: ``free`` (free rolling, the thesis's runs) or ``locked`` (both
+    wheels locked, sliding: the skid run that shows the surfaces' friction).
+    """
     w = cfg["wft"]
-    world, applied = measured_world(cfg, repeat)
-    true_start, _ = _start_mark(cfg, repeat)
+    world, applied = measured_world(cfg, repeat, brake)
+    true_start, _ = _start_mark(cfg, repeat, brake)
     end = world.left_road.x_range[1] - float(w["end_margin_m"])
     series, meta = simulate_trailer(world.left_road, world.right_road, world.trailer, world.tyre, float(w["speed_kmh"]),
                                     world.settings, true_start, end, world.left_track_y_m, progress=progress,
-                                    left_runout=world.left_runout, left_start_angle_rad=world.left_start_angle_rad)
+                                    left_runout=world.left_runout, left_start_angle_rad=world.left_start_angle_rad,
+                                    locked_wheels=brake == "locked")
     if not meta["stable"]:
-        raise RuntimeError(f"the measured world's trailer run {run_id(cfg, repeat)} failed: {meta['message']}")
+        raise RuntimeError(f"the measured world's trailer run {run_id(cfg, repeat, brake)} failed: {meta['message']}")
     for f in world.true_processors:
         series = f(series)
-    log = record(series, list(WHEELS), world.sensor, _streams(int(cfg["seed"]), repeat)["sensor"])
+    log = record(series, list(WHEELS), world.sensor, _streams(int(cfg["seed"]), repeat, brake)["sensor"])
     for f in world.log_processors:
         log = f(log)
     return log, series, world, applied, meta
 
 
-def write_run(cfg: dict, repeat: int, out: Path, progress=None) -> None:
+def write_run(cfg: dict, repeat: int, out: Path, progress=None, brake: str = "free") -> None:
     """Simulate, record and write one repeat: the log and its truth record."""
-    log, series, world, applied, meta = record_run(cfg, repeat, progress)
-    true_start, mark = _start_mark(cfg, repeat)
-    rid = run_id(cfg, repeat)
+    log, series, world, applied, meta = record_run(cfg, repeat, progress, brake)
+    true_start, mark = _start_mark(cfg, repeat, brake)
+    rid = run_id(cfg, repeat, brake)
     (out / WFT_DIR).mkdir(parents=True, exist_ok=True)
-    write_wft_csv(log, out / log_file(cfg, repeat))
+    write_wft_csv(log, out / log_file(cfg, repeat, brake))
     truth = out / TRUTH_DIR / WFT_DIR
     truth.mkdir(parents=True, exist_ok=True)
     series.to_parquet(truth / f"{rid}.parquet", index=False)
     (truth / f"{rid}.json").write_text(json.dumps({
-        "run": rid, "true_axle_start_x_m": true_start, "reported_start_mark_m": mark,
+        "run": rid, "brake": brake, "true_axle_start_x_m": true_start, "reported_start_mark_m": mark,
         "left_track_y_m": world.left_track_y_m, "left_start_angle_rad": world.left_start_angle_rad,
         "effects": applied,
         "simulation": {k: v for k, v in meta.items() if k not in ("vehicle_parameters", "tyre_parameters")},
