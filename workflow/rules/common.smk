@@ -596,7 +596,10 @@ wildcard_constraints:
 
 # ----------------------------------------------------------------- diagnosis stage
 
-from roadtex.diagnosis.macro import sensitivity_runs as _sensitivity_runs, skid_runs as _skid_runs
+from roadtex.diagnosis.macro import (
+    sensitivity_runs as _sensitivity_runs,
+    skid_runs as _skid_runs,
+)
 
 DIAGNOSIS = config["diagnosis"]
 DIAG_MACRO = DIAGNOSIS["macro"]
@@ -649,7 +652,13 @@ def _macro_plan():
             f"repeats; it needs training_repeats + 2 = {need})",
             file=sys.stderr,
         )
-    return {"res": res, "speed": speed, "baseline": base, "runs": runs, "skid": skid}, ""
+    return {
+        "res": res,
+        "speed": speed,
+        "baseline": base,
+        "runs": runs,
+        "skid": skid,
+    }, ""
 
 
 MACRO_PLAN, MACRO_SKIPPED = _macro_plan()

@@ -57,7 +57,9 @@ if MACRO_PLAN is not None:
             ],
             measured=measured_run_files(),
             sensitivities=macro_sensitivity_files(),
-            skid_measured=measured_run_files(WFT_LOCKED_RUNS if MACRO_PLAN["skid"] else []),
+            skid_measured=measured_run_files(
+                WFT_LOCKED_RUNS if MACRO_PLAN["skid"] else []
+            ),
             skid_runs=skid_run_files(),
         output:
             report="results/diagnosis/macro.json",
