@@ -595,6 +595,19 @@ def _covered(cases, segments, cfg):
     return keep, dropped
 
 
+def _reported(res: dict, cases, cfg: Mapping, runs: Mapping[str, dict], segments) -> dict:
+    """A channel's diagnosis with every verdict's physical parameters and the cases it judged."""
+    for v in res["rounds"]:
+        v["physical"] = _physical(v, cfg, runs, segments) if v["params"] else {}
+    # An accepted verdict is its round's verdict: the same physical parameters.
+    by_round = {(v["round"], v["name"]): v["physical"] for v in res["rounds"]}
+    for v in res["accepted"]:
+        v["physical"] = by_round[(v["round"], v["name"])]
+    res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
+                     "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
+    return res
+
+
 def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataFrame], segments, cfg: Mapping,
                         comparison: Mapping, *, z: float, min_gain_pct: float, max_causes: int,
                         skid: Mapping | None = None) -> dict:
@@ -644,15 +657,7 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         if channel == pc:
             from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith(_SHARED_PREFIXES)}
-        for v in res["rounds"]:
-            v["physical"] = _physical(v, cfg, runs, usable) if v["params"] else {}
-        # An accepted verdict is its round's verdict: the same physical parameters.
-        by_round = {(v["round"], v["name"]): v["physical"] for v in res["rounds"]}
-        for v in res["accepted"]:
-            v["physical"] = by_round[(v["round"], v["name"])]
-        res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
-                         "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
-        results[channel] = res
+        results[channel] = _reported(res, cases, cfg, runs, usable)
     out["channels"] = {c: results[c] for c in channels}
     if skid is not None:
         runs_skid = skid_runs(cfg, segments)
@@ -662,14 +667,7 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         cases = _skid_cases(skid, cfg, comparison)
         cands, base = _skid_candidates(cfg, runs_skid)
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
-        for v in res["rounds"]:
-            v["physical"] = _physical(v, cfg, runs_skid, segments) if v["params"] else {}
-        by_round = {(v["round"], v["name"]): v["physical"] for v in res["rounds"]}
-        for v in res["accepted"]:
-            v["physical"] = by_round[(v["round"], v["name"])]
-        res["cases"] = [{"case": c.case_id, "repeat": c.meta["repeat"], "training": c.training,
-                         "offset_mm": c.meta["offset_m"] * 1e3} for c in cases]
-        out["channels"][SKID_CHANNEL] = res
+        out["channels"][SKID_CHANNEL] = _reported(res, cases, cfg, runs_skid, segments)
     out["extension"], out["sensor_gains"], out["sensor_crosstalk"] = extended_model(out["channels"], cfg)
     return out
 
