@@ -77,7 +77,7 @@ campaign:
     # Four repeats: two fit the diagnosis's candidates, two judge them (docs/diagnosis.md).
     repeats: 4
     # Four more with both wheels locked (skid runs, same speed): free rolling cannot show the
-    # ramp plate's friction, a sliding tyre's -Fx/Fz is it (docs/diagnosis.md).
+    # ramp plate's friction; a sliding tyre's -Fx/Fz measures it (docs/diagnosis.md).
     locked_repeats: 4
     speed_kmh: 5
     tyre_resolution: double

@@ -17,6 +17,8 @@ with log_to(snakemake.log[0]) as log:
     skid = None
     if inp.skid_runs:
         runs = {s.parent.name: load_run(s, m) for s, m in run_folders(inp.skid_runs)}
+        if "baseline" not in runs:
+            raise RuntimeError(f"the skid channel's inputs hold no model run named baseline: {sorted(runs)}")
         skid = {"measured": [load_run(s, m) for s, m in run_folders(inp.skid_measured)],
                 "baseline": runs.pop("baseline"), "sensitivities": {n: r[0] for n, r in runs.items()}}
     report = run_macro_diagnosis(measured, baseline, sens, baseline[1]["segments"], p.macro, p.comparison,

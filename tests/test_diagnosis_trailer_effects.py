@@ -205,8 +205,23 @@ def test_locked_wheel_runs_find_a_ramp_friction_change_with_its_mu(site, tmp_pat
     assert abs(found - mu) < 0.25 * mu, (found, mu)
     assert skid["error_after_pct"] < 0.5 * skid["error_before_pct"]
     assert rep["extension"]["surface_mu"] == {"ramp_plate": pytest.approx(found)}
+    # The free-rolling channels cannot see it: nothing else may be claimed there, and a friction claim is right.
     for ch in ("fz_N", "fy_N"):
-        assert all(v["name"] == "surface_friction[ramp_plate]" for v in rep["channels"][ch]["accepted"]), ch
+        for v in rep["channels"][ch]["accepted"]:
+            assert v["name"] == "surface_friction[ramp_plate]", (ch, v["name"])
+            assert abs(v["physical"]["mu"] - mu) < 0.25 * mu, (ch, v["physical"], mu)
+    # The tyre re-fit is the bar there, not a finding (one tyre: its re-fit belongs to the heights' channel).
+    assert any(v["name"] == "baseline_refit" for v in skid["rounds"])
+
+
+def test_skid_runs_are_kept_apart_from_free_ones(site, tmp_path):
+    """Free-rolling runs on the skid channel, or locked ones on the force channels, are refused by name."""
+    free = site.measured([], tmp_path)
+    with pytest.raises(ValueError, match="not 'locked'"):
+        site.diagnose(free, locked=free)
+    relabelled = [(series, {**meta, "brake": "locked"}) for series, meta in free]
+    with pytest.raises(ValueError, match="force channels take free-rolling runs"):
+        site.diagnose(relabelled, locked=relabelled)
 
 
 def test_locked_wheel_runs_of_the_null_world_claim_nothing(site, tmp_path):

@@ -152,3 +152,25 @@ def test_flatness_plate_bows_within_its_tolerance():
     assert np.ptp(z) == pytest.approx(abs(plate.bow_m), rel=1e-9)
     assert z[20, 31] == pytest.approx(plate.bow_m) and z[0, 0] == pytest.approx(0.0, abs=1e-15)
     assert flatness_plate(st, CFG["seed"]).bow_m == plate.bow_m
+
+
+def test_locked_wheel_runs_have_their_own_draws_and_leave_the_free_ones_alone():
+    """A locked run's streams differ from the free run's of the same number, and a free run's are the ones
+    it always had (the key without a brake); its manifest entry says nothing of a brake."""
+    from roadtex.site.instruments import trailer_runs
+
+    free, default, locked = trailer_runs._streams(7, 2, "free"), trailer_runs._streams(7, 2), \
+        trailer_runs._streams(7, 2, "locked")
+    old = np.random.default_rng(np.random.SeedSequence([7, 7, 2]).spawn(5)[0])
+    assert free["track"].standard_normal() == default["track"].standard_normal() == old.standard_normal()
+    assert locked["track"].standard_normal() != trailer_runs._streams(7, 2)["track"].standard_normal()
+    cfg = {"seed": 7, "wft": {"speed_kmh": 5.0, "repeats": 4, "locked_repeats": 2, "start_x_m": -1.0,
+                              "start_mark_sd_mm": 20, "sensor": {"sample_rate_Hz": 2000}}}
+    entry = trailer_runs.manifest_entry(cfg, 2)
+    assert entry["id"] == "wft_trailer_5kmh_r2" and "brake" not in entry["metadata"]
+    skid = trailer_runs.manifest_entry(cfg, 2, "locked")
+    assert skid["id"] == "wft_trailer_5kmh_locked_r2" and skid["metadata"]["brake"] == "locked"
+    assert skid["metadata"]["x_start_m"] != entry["metadata"]["x_start_m"]
+    assert trailer_runs.repeats(cfg, "locked") == [1, 2] and trailer_runs.repeats(cfg) == [1, 2, 3, 4]
+    with pytest.raises(ValueError, match="brake must be one of free, locked"):
+        trailer_runs.run_id(cfg, 1, "braked")

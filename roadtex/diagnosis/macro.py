@@ -137,35 +137,73 @@ def skid_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
     return {n: e for n, e in sensitivity_runs(cfg, segments).items() if n.startswith(("tyre-", "mu-"))}
 
 
+#: Below this share of the run's median load a wheel is taken as unloaded: its -Fx/Fz is no friction.
+SKID_MIN_LOAD_SHARE = 0.1
+
+
 def with_skid_mu(series: pd.DataFrame, wheel: str) -> pd.DataFrame:
-    """The series with ``<wheel>_skid_mu = -Fx / Fz`` of that wheel (NaN where it carries no load)."""
+    """The series with ``<wheel>_skid_mu = -Fx / Fz`` of that wheel, NaN where it carries less than
+    :data:`SKID_MIN_LOAD_SHARE` of its median load (a wheel off the road, or about to be)."""
     fx, fz = (series[f"{wheel}_{c}"].to_numpy(dtype=np.float64) for c in ("fx_N", "fz_N"))
     out = series.copy()
+    finite = np.isfinite(fz)
+    floor = SKID_MIN_LOAD_SHARE * float(np.median(fz[finite])) if finite.any() else np.inf
     with np.errstate(divide="ignore", invalid="ignore"):
-        out[f"{wheel}_{SKID_CHANNEL}"] = np.where(fz > 0, -fx / fz, np.nan)
+        out[f"{wheel}_{SKID_CHANNEL}"] = np.where(fz > max(floor, 0.0), -fx / fz, np.nan)
     return out
 
 
-def _skid_cases(skid: Mapping, cfg: Mapping, comparison: Mapping) -> list[Case]:
+def _check_brakes(measured, skid: Mapping) -> None:
+    """Free-rolling runs on the force channels, locked-wheel ones (measured and model) on the skid channel."""
+    for _, meta in measured:
+        if meta.get("brake", "free") != "free":
+            raise ValueError(f"measured run {meta.get('measurement')} has brake {meta.get('brake')!r}: the force "
+                             "channels take free-rolling runs (locked-wheel ones go in skid)")
+    for _, meta in skid["measured"]:
+        if meta.get("brake") != "locked":
+            raise ValueError(f"skid run {meta.get('measurement')} has brake {meta.get('brake', 'free')!r}, "
+                             "not 'locked'")
+    if not skid["baseline"][1].get("locked_wheels"):
+        raise ValueError("the skid channel's model run was not simulated with locked wheels (run.json "
+                         "locked_wheels)")
+
+
+def _skid_cases(skid: Mapping, cfg: Mapping, comparison: Mapping, gains: Mapping[str, float],
+                crosstalk: Mapping[str, Mapping[str, float]]) -> list[Case]:
+    """The skid channel's cases. The model's runs are read as the transducer would log them, with the
+    gains and cross-talk accepted on the force channels: a calibration error of Fx or Fz is the
+    transducer's, not the road's friction."""
     sim, sim_meta = skid["baseline"]
     wheel = sim_meta["measured_wheel"]
+
+    def logged(series):
+        return with_skid_mu(apply_sensor_gains(series, wheel, gains, crosstalk), wheel)
+
     measured = [(with_skid_mu(s, m["measured_wheel"]), m) for s, m in skid["measured"]]
-    sens = {n: with_skid_mu(s, wheel) for n, s in skid["sensitivities"].items()}
-    return macro_cases(measured, (with_skid_mu(sim, wheel), sim_meta), sens, SKID_CHANNEL,
-                       int(cfg["training_repeats"]), comparison)
+    sens = {n: logged(s) for n, s in skid["sensitivities"].items()}
+    return macro_cases(measured, (logged(sim), sim_meta), sens, SKID_CHANNEL, int(cfg["training_repeats"]),
+                       comparison)
+
+
+def _tyre_refit(cfg: Mapping, runs: Mapping[str, dict]) -> LinearisedRefit:
+    """The baseline re-fit: a factor on each tyre parameter of the ``tyre-*`` sensitivity runs."""
+    tyre = [n for n in runs if n.startswith("tyre-")]
+    return LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
+                                  for n in tyre})
 
 
 def _skid_candidates(cfg: Mapping, runs: Mapping[str, dict]) -> tuple[list, LinearisedRefit]:
-    tyre = [n for n in runs if n.startswith("tyre-")]
-    baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
-                                      for n in tyre})
-    return [_friction_candidate(cfg, surface) for surface in cfg["friction_surfaces"]], baseline
+    # One tyre: its re-fit belongs to the channel that sees heights; here it is the bar a friction must beat.
+    base = _tyre_refit(cfg, runs)
+    base.acceptable = False
+    return [_friction_candidate(cfg, surface, SKID_CHANNEL) for surface in cfg["friction_surfaces"]], base
 
 
-def _friction_candidate(cfg: Mapping, surface: str) -> LinearisedCause:
+def _friction_candidate(cfg: Mapping, surface: str, channel: str | None = None) -> LinearisedCause:
     a_bounds = _bounds(cfg["friction_mu_range"], cfg["friction_probe_mu"], DEFAULT_MU)
-    return LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"],
-                           "steps of Fx/Fy (a locked wheel's -Fx/Fz) tied to the surface, repeatable", surface,
+    signature = ("a locked wheel's -Fx/Fz stepping with the surface, repeatable" if channel == SKID_CHANNEL
+                 else "steps of Fx/Fy tied to the surface, repeatable")
+    return LinearisedCause(f"surface_friction[{surface}]", [f"mu-{surface}"], signature, surface,
                            bounds={f"mu-{surface}": a_bounds})
 
 
@@ -484,9 +522,7 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
     """
     runs = sensitivity_runs(cfg, segments) if runs is None else runs
     prof = list(segments if profile_segments is None else profile_segments)
-    tyre = [n for n in runs if n.startswith("tyre-")]
-    baseline = LinearisedRefit(tyre, {n: _bounds(cfg["tyre_factor_range"], cfg["tyre_sensitivities"][n[5:]])
-                                      for n in tyre})
+    baseline = _tyre_refit(cfg, runs)
     cands = [Gain(ratio=float(cfg["gain_segment_ratio"]))]
     cands += [Crosstalk(src, float(cfg["crosstalk_max"]), float(cfg["gain_segment_ratio"]))
               for src in cfg["crosstalk_sources"] if src != channel]
@@ -660,11 +696,13 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         results[channel] = _reported(res, cases, cfg, runs, usable)
     out["channels"] = {c: results[c] for c in channels}
     if skid is not None:
+        _check_brakes(measured, skid)
         runs_skid = skid_runs(cfg, segments)
         missing = set(runs_skid) - set(skid["sensitivities"])
         if missing:
             raise ValueError(f"locked-wheel sensitivity runs missing: {sorted(missing)}")
-        cases = _skid_cases(skid, cfg, comparison)
+        _, gains, crosstalk = extended_model(out["channels"], cfg)
+        cases = _skid_cases(skid, cfg, comparison, gains, crosstalk)
         cands, base = _skid_candidates(cfg, runs_skid)
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         out["channels"][SKID_CHANNEL] = _reported(res, cases, cfg, runs_skid, segments)
@@ -677,8 +715,10 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted cross-talk (``target -> {source: coefficient}``).
 
     Geometry and the tyre re-fit come from the channel that sees heights
-    (``cfg["profile_channel"]``); a surface's friction from the channel where
-    its cause gained most; a sensor gain belongs to its own channel. Each
+    (``cfg["profile_channel"]``); a surface's friction from the skid channel
+    when accepted there (a sliding tyre measures it directly; Eq. 22 gains of
+    different channels are not comparable), else from the channel where its
+    cause gained most; a sensor gain belongs to its own channel. Each
     accepted verdict is marked ``used_in_extension`` (a profile or re-fit
     accepted on another channel is evidence, not part of the model).
     """
@@ -694,10 +734,12 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                 crosstalk.setdefault(channel, {})[phys["source"]] = phys["coefficient"]
             elif name.startswith("surface_friction["):
                 surface = name[len("surface_friction["):-1]
-                if surface not in best_mu or v["mean_gain_pct"] > best_mu[surface][0]:
+                # The skid channel ranks above any free-rolling one, then the larger gain.
+                rank = (channel == SKID_CHANNEL, v["mean_gain_pct"])
+                if surface not in best_mu or rank > best_mu[surface][0]:
                     if surface in best_mu:
                         best_mu[surface][2]["used_in_extension"] = False
-                    best_mu[surface] = (v["mean_gain_pct"], phys["mu"], v)
+                    best_mu[surface] = (rank, phys["mu"], v)
                 else:
                     v["used_in_extension"] = False
             elif channel == cfg["profile_channel"]:

@@ -11,6 +11,7 @@ diagnosis judges the very estimate the tables report.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
@@ -152,6 +153,7 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
 
     column = estimate_column(model["estimator"], model["rubber_model"])
     faces: dict = {}
+    tails: dict = {}
     native = {s: min(k[3] for k in estimates if k[0] == s) for s in {k[0] for k in estimates}}
     records = []
     keys = sorted(k for k in estimates if k[3] == native[k[0]])
@@ -183,9 +185,13 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         T_before, T_after = _frame_temperatures(temperatures, cond["runs"], temperatures_path)
         fine = None
         if fine_cfg is not None:
+            if surface not in tails:
+                # The surface's tail does not depend on the wavelength continued to: found once per surface.
+                tails[surface] = fine_extension(fine_cfg, 10.0 ** fine_nodes(fine_cfg)[0], sp.dx_m, sp.q_radpm,
+                                                sp.C_m4)
             fine = _ratio_table(zero, fine_nodes(fine_cfg), lambda lg: estimate_function(
-                sp, cond, params, rubber, extension=fine_extension(fine_cfg, 10.0 ** lg, sp.dx_m, sp.q_radpm,
-                                                                   sp.C_m4))(0.0))
+                sp, cond, params, rubber, extension=dataclasses.replace(tails[surface],
+                                                                        lambda_min_m=10.0 ** lg))(0.0))
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:

@@ -14,13 +14,14 @@ Layout written (see docs/campaign.md)::
     truth/stereo/rig.json               true cameras and extrinsics
     truth/stereo/<section>_poses.csv    true rig poses of each road pair
     wft/trailer_<v>kmh_r<k>.csv         wheel-force-transducer logs of the towed trailer runs
+    wft/trailer_<v>kmh_locked_r<k>.csv  the same with both wheels locked (skid runs)
     truth/wft/<run>.parquet, .json      their true signals, start, track and effects
     micro/...                           the micro campaign when ``micro.enabled`` (laser scans, drag
     truth/micro/...                     tests, hysteresis, imprints, thermal; see
                                         roadtex/site/instruments/micro_campaign.py)
 
 The campaign is written in parts (``core``, ``stereo_calibration``, one
-``stereo_<section>`` per stereo run, one ``wft_<k>`` per trailer run and the
+``stereo_<section>`` per stereo run, one ``wft_<k>`` per trailer run (``wft_locked_<k>`` per locked-wheel run) and the
 ``micro_*`` parts of :func:`micro_campaign.parts`) so a workflow can generate them as
 parallel jobs; :func:`generate_campaign` writes them all.
 

@@ -154,8 +154,10 @@ class MicroTrial:
             fine_loads = []
             if resolved_m is not None and fine_cfg is not None:
                 seen = self._model_surface(resolved_m)
+                tail = fine_extension(fine_cfg, 10.0 ** fine_nodes(fine_cfg)[0], resolved_m / 2.0, seen.q_radpm,
+                                      seen.C_m4)
                 for lg in fine_nodes(fine_cfg):
-                    ext = fine_extension(fine_cfg, 10.0 ** lg, resolved_m / 2.0, seen.q_radpm, seen.C_m4)
+                    ext = dataclasses.replace(tail, lambda_min_m=10.0 ** lg)
                     fine_loads.append(dataclasses.replace(self._model_surface(resolved_m, ext), spec=cold).loaded(d))
             logs, temps = [], {}
             for v in self.speeds_m_min:

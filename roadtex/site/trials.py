@@ -93,7 +93,7 @@ class TrialSite:
                 write_wft_csv(log, path)
                 series = measured_series(read_wft_csv(path, md["wheels"], md["sample_rate_Hz"]), md)
                 runs.append((series, {"measured_wheel": "left", "speed_kmh": md["speed_kmh"], "repeat": r,
-                                      "measurement": f"r{r}"}))
+                                      "measurement": f"r{r}", "brake": brake}))
         return runs
 
     def diagnose(self, measured, diagnosis: dict | None = None, locked=None) -> dict:

@@ -25,7 +25,9 @@ MACRO_NOTE = (
     "least-squares standard error inflated for the correlation of residual and regressor along the run "
     "(Bartlett). The after-errors are "
     "linearised (sensitivity runs); Table 4's extended columns re-simulate. The held-out repeats were not "
-    "fitted on, but they also decided which causes to accept: a fresh repeat is the unbiased check."
+    "fitted on, but they also decided which causes to accept: a fresh repeat is the unbiased check. Channel "
+    "skid_mu (campaigns with locked-wheel runs): the measured wheel's -Fx/Fz of the locked repeats against "
+    "the model's locked run, its candidates the friction per surface with the tyre re-fit as the bar."
 )
 
 

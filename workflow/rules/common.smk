@@ -248,12 +248,15 @@ TYRE_RESOLUTIONS = ["half", "standard", "double"]
 if GENERATED:
     from roadtex.site.instruments import trailer_runs as _trailer_runs
 
-    _WFT, _BRAKE = {}, {}
+    _WFT, _BRAKE, _WFT_META = {}, {}, {}
     for _b in _trailer_runs.BRAKES:
         for _k in _trailer_runs.repeats(SITE_CONFIG, _b):
-            _id = _trailer_runs.manifest_entry(SITE_CONFIG, _k, _b)["id"]
-            _WFT[_id] = f"{CAMPAIGN_DIR}/{_trailer_runs.log_file(SITE_CONFIG, _k, _b)}"
-            _BRAKE[_id] = _b
+            _entry = _trailer_runs.manifest_entry(SITE_CONFIG, _k, _b)
+            _WFT[_entry["id"]] = (
+                f"{CAMPAIGN_DIR}/{_trailer_runs.log_file(SITE_CONFIG, _k, _b)}"
+            )
+            _BRAKE[_entry["id"]] = _b
+            _WFT_META[_entry["id"]] = _entry["metadata"]
 else:
     _runs = [
         m
@@ -264,6 +267,7 @@ else:
     ]
     _WFT = {m.id: str(m.path) for m in _runs}
     _BRAKE = {m.id: m.metadata.get("brake", "free") for m in _runs}
+    _WFT_META = {m.id: m.metadata for m in _runs}
 # Free-rolling runs are the thesis's (Table 4, the diagnosis's channels); locked-wheel runs
 # only feed the diagnosis's skid channel.
 WFT_RUNS = sorted(m for m in _WFT if _BRAKE[m] == "free") if TRAILER_SECTION else []
@@ -614,6 +618,35 @@ def _trailer_segments():
     return _CAMPAIGN.sections[TRAILER_SECTION]["segments"]
 
 
+def _skid_plan(need):
+    """None when the locked-wheel runs can be the diagnosis's skid channel, else why not: it needs
+    training_repeats + 2 of them, at least one numbered up to training_repeats and two above, all at
+    the speed the model's locked runs are simulated at."""
+    n_train = DIAG_MACRO["training_repeats"]
+    reps = [int(_WFT_META[m]["repeat"]) for m in WFT_LOCKED_RUNS]
+    speed = float(VEHICLE["study"]["trailer_speed_kmh"])
+    other = sorted(
+        {float(_WFT_META[m]["speed_kmh"]) for m in WFT_LOCKED_RUNS} - {speed}
+    )
+    if len(reps) < need:
+        return (
+            f"{len(reps)} locked-wheel repeats; it needs training_repeats + 2 = {need}"
+        )
+    if len(set(reps)) != len(reps):
+        return f"the locked-wheel repeats' numbers {sorted(reps)} repeat themselves"
+    if not any(r <= n_train for r in reps) or sum(r > n_train for r in reps) < 2:
+        return (
+            f"the locked-wheel repeats are numbered {sorted(reps)}: one up to training_repeats = "
+            f"{n_train} fits, two above it judge"
+        )
+    if other:
+        return (
+            f"locked-wheel runs at {other} km/h; the model's locked runs are simulated at "
+            f"vehicle.study.trailer_speed_kmh = {speed:g} km/h"
+        )
+    return None
+
+
 def _macro_plan():
     """Whether the macro diagnosis runs and why not: it needs the trailer, its
     baseline simulation and training plus at least two held-out repeats."""
@@ -642,15 +675,12 @@ def _macro_plan():
             f"with the {DIAG_MACRO['tyre_resolution']} tyre to diagnose (Table 4 uses the standard tyre)"
         )
     base = f"results/vehicle/trailer/{res}mm_{speed}kmh_{DIAG_MACRO['tyre_resolution']}"
-    # Locked-wheel runs join as the skid channel when there are enough of them to fit and judge.
-    skid = {}
-    if len(WFT_LOCKED_RUNS) >= need:
+    skid, why = {}, _skid_plan(need)
+    if why is None:
         skid = {"baseline": {}, **_skid_runs(DIAG_MACRO, _trailer_segments())}
     elif WFT_LOCKED_RUNS:
         print(
-            f"roadtex: the diagnosis's skid channel is skipped ({len(WFT_LOCKED_RUNS)} locked-wheel "
-            f"repeats; it needs training_repeats + 2 = {need})",
-            file=sys.stderr,
+            f"roadtex: the diagnosis's skid channel is skipped ({why})", file=sys.stderr
         )
     return {
         "res": res,

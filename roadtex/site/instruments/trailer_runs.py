@@ -8,7 +8,11 @@ floor beside the block, the tyre at ``tyre_resolution`` (double by default),
 true signals at ``simulation_rate_Hz`` (4 kHz). The WFT sensor model
 (:mod:`roadtex.site.instruments.wft`) turns them into the logged ``wft/*.csv``.
 Between repeats the driver's lateral track varies (``track_y_sd_mm``) and the
-light-gate start mark has its own error (``start_mark_sd_mm``).
+light-gate start mark has its own error (``start_mark_sd_mm``). Locked-wheel
+repeats (``wft.locked_repeats``, ``brake="locked"``) are the same world towed
+with both wheels braked to a stop: the tyres slide, and the measured wheel's
+``-Fx / Fz`` is the road's friction (numbered from 1, with seed streams of
+their own; the free runs' draws are unchanged by them).
 
 The measured world is assembled in a :class:`MeasuredWorld` (roads, trailer,
 tyre, numerical settings and signal processors) before it is simulated, and
@@ -85,7 +89,8 @@ def truth_files(cfg: dict, repeat: int, brake: str = "free") -> list[str]:
 
 
 def _streams(seed: int, repeat: int, brake: str = "free") -> dict:
-    # A locked run has streams of its own; the free runs' are those they always had.
+    # A locked run has streams of its own; the free runs' are those they always had. The extra word is 1:
+    # SeedSequence pads its entropy with zeros, so a trailing 0 would give the free run's streams again.
     key = [seed, 7, repeat] + ([1] if _brake(brake) == "locked" else [])
     seqs = np.random.SeedSequence(key).spawn(len(_SEED_STREAMS))
     return {name: np.random.default_rng(s) for name, s in zip(_SEED_STREAMS, seqs)}
