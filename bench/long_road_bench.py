@@ -38,7 +38,7 @@ def _config(length_m: float) -> dict:
     return {
         "campaign": {"qc_track": {"length_m": float(length_m), "width_m": 0.5},
                      "profilometer": {"sections": ["qc_track"]}, "stereo_rig": {"sections": []},
-                     "wft": {"repeats": 0}, "micro": {"enabled": False}},
+                     "wft": {"repeats": 0, "locked_repeats": 0}, "micro": {"enabled": False}},
         "road": {"source": "profilometer", "sections": ["qc_track"]},
         "vehicle": {"trailer_run": {"section": None},
                     "study": {"quarter_car_speeds_kmh": [5], "tyre_resolution_roads_mm": [1]}},

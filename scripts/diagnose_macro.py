@@ -1,7 +1,7 @@
 """Rule diagnose_macro: named causes of the measured trailer wheel forces (docs/diagnosis.md)."""
 
 from roadtex.atomic import write_atomic
-from roadtex.diagnosis.macro import report_json, run_macro_diagnosis
+from roadtex.diagnosis.macro import read_skid, report_json, run_macro_diagnosis
 from roadtex.logs import log_to
 from roadtex.tables.diagnosis_tables import MACRO_NOTE, MACRO_TITLE, macro_table
 from roadtex.tables.markdown import write_table
@@ -14,13 +14,7 @@ with log_to(snakemake.log[0]) as log:
     measured = [load_run(s, m) for s, m in run_folders(inp.measured)]
     # A sensitivity run's folder is named for what it perturbs.
     sens = {s.parent.name: load_run(s, m)[0] for s, m in run_folders(inp.sensitivities)}
-    skid = None
-    if inp.skid_runs:
-        runs = {s.parent.name: load_run(s, m) for s, m in run_folders(inp.skid_runs)}
-        if "baseline" not in runs:
-            raise RuntimeError(f"the skid channel's inputs hold no model run named baseline: {sorted(runs)}")
-        skid = {"measured": [load_run(s, m) for s, m in run_folders(inp.skid_measured)],
-                "baseline": runs.pop("baseline"), "sensitivities": {n: r[0] for n, r in runs.items()}}
+    skid = read_skid(inp.skid_runs, inp.skid_measured)
     report = run_macro_diagnosis(measured, baseline, sens, baseline[1]["segments"], p.macro, p.comparison,
                                  z=p.z, min_gain_pct=p.min_gain_pct, max_causes=p.max_causes, skid=skid)
     report["baseline"] = inp.baseline[0]

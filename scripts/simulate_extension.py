@@ -1,9 +1,7 @@
-"""Rules diagnosis_sensitivity, diagnosis_skid_run and simulate_extended: the trailer's baseline run
-with a model extension.
+"""Rules diagnosis_sensitivity, diagnosis_skid_run, simulate_extended: the trailer run with an extension.
 
-A sensitivity run takes its extension from the rule's params (a skid run also its locked wheels); the
-extended run from the macro diagnosis, with its sensor gains on the measured wheel's channels
-(docs/diagnosis.md).
+A sensitivity run takes its extension (a skid run its locked wheels too) from the rule's params; the
+extended run from the macro diagnosis, with its sensor gains on the measured wheel (docs/diagnosis.md).
 """
 
 import json

@@ -47,7 +47,7 @@ def _test_config() -> dict:
     # The stereo and trailer parts are tested elsewhere; without them the core manifest names
     # only the profilometer and the micro files.
     cfg["stereo_rig"]["sections"] = []
-    cfg["wft"]["repeats"] = 0
+    cfg["wft"]["repeats"] = cfg["wft"]["locked_repeats"] = 0
     return cfg
 
 

@@ -68,7 +68,8 @@ from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
 __all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
-           "macro_candidates", "macro_cases", "run_macro_diagnosis", "sensitivity_runs", "skid_runs", "with_skid_mu"]
+           "macro_candidates", "macro_cases", "read_skid", "run_macro_diagnosis", "sensitivity_runs", "skid_runs",
+           "with_skid_mu"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
 #: The locked-wheel runs' channel: the measured wheel's sliding friction ``-Fx / Fz``.
@@ -151,6 +152,21 @@ def with_skid_mu(series: pd.DataFrame, wheel: str) -> pd.DataFrame:
     with np.errstate(divide="ignore", invalid="ignore"):
         out[f"{wheel}_{SKID_CHANNEL}"] = np.where(fz > max(floor, 0.0), -fx / fz, np.nan)
     return out
+
+
+def read_skid(run_paths, measured_paths) -> dict | None:
+    """The ``skid`` argument of :func:`run_macro_diagnosis` from artefact files: the model's locked runs
+    (folders named ``baseline`` and for their sensitivity run, files ``series.parquet``, ``run.json``)
+    and the measured locked repeats; None without model runs (no skid channel)."""
+    from roadtex.tables.vehicle_tables import load_run, run_folders
+
+    runs = {s.parent.name: load_run(s, m) for s, m in run_folders(run_paths)}
+    if not runs:
+        return None
+    if "baseline" not in runs:
+        raise ValueError(f"the skid channel's model runs hold no run named baseline: {sorted(runs)}")
+    return {"measured": [load_run(s, m) for s, m in run_folders(measured_paths)], "baseline": runs.pop("baseline"),
+            "sensitivities": {n: r[0] for n, r in runs.items()}}
 
 
 def _check_brakes(measured, skid: Mapping) -> None:
