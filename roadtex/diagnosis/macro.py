@@ -717,13 +717,25 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         missing = set(runs_skid) - set(skid["sensitivities"])
         if missing:
             raise ValueError(f"locked-wheel sensitivity runs missing: {sorted(missing)}")
-        _, gains, crosstalk = extended_model(out["channels"], cfg)
-        cases = _skid_cases(skid, cfg, comparison, gains, crosstalk)
+        cases = _skid_cases(skid, cfg, comparison, *_sensor_corrections(out["channels"]))
         cands, base = _skid_candidates(cfg, runs_skid)
         res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
         out["channels"][SKID_CHANNEL] = _reported(res, cases, cfg, runs_skid, segments)
     out["extension"], out["sensor_gains"], out["sensor_crosstalk"] = extended_model(out["channels"], cfg)
     return out
+
+
+def _sensor_corrections(channels: Mapping[str, Mapping]) -> tuple[dict, dict]:
+    """The accepted sensor gains per channel and cross-talk (``target -> {source: coefficient}``)."""
+    gains, crosstalk = {}, {}
+    for channel, res in channels.items():
+        for v in res["accepted"]:
+            if v["name"] == "sensor_gain":
+                gains[channel] = v["physical"]["gain"]
+            elif v["name"].startswith("crosstalk["):
+                phys = v["physical"]
+                crosstalk.setdefault(channel, {})[phys["source"]] = phys["coefficient"]
+    return gains, crosstalk
 
 
 def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict, dict, dict]:
@@ -739,16 +751,14 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted on another channel is evidence, not part of the model).
     """
     ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "axle_mode": {}, "wheel_runout": []}
-    gains, best_mu, crosstalk = {}, {}, {}
+    best_mu = {}
     for channel, res in channels.items():
         for v in res["accepted"]:
             name, phys = v["name"], v["physical"]
             v["used_in_extension"] = True
-            if name == "sensor_gain":
-                gains[channel] = phys["gain"]
-            elif name.startswith("crosstalk["):
-                crosstalk.setdefault(channel, {})[phys["source"]] = phys["coefficient"]
-            elif name.startswith("surface_friction["):
+            if name == "sensor_gain" or name.startswith("crosstalk["):
+                continue  # the transducer's own: _sensor_corrections
+            if name.startswith("surface_friction["):
                 surface = name[len("surface_friction["):-1]
                 # The skid channel ranks above any free-rolling one, then the larger gain.
                 rank = (channel == SKID_CHANNEL, v["mean_gain_pct"])
@@ -774,7 +784,7 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                 # Geometry and the tyre come from the channel that sees heights; here only evidence.
                 v["used_in_extension"] = False
     ext["surface_mu"] = {s: mu for s, (_, mu, _) in best_mu.items()}
-    return ext, gains, crosstalk
+    return (ext, *_sensor_corrections(channels))
 
 
 def apply_sensor_gains(series: pd.DataFrame, wheel: str, gains: Mapping[str, float],

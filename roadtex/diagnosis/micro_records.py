@@ -23,7 +23,7 @@ from roadtex.errors import InputError
 from roadtex.friction.psd_extension import TAILS, PsdExtension
 from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["contact_face", "fine_extension", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
+__all__ = ["contact_face", "fine_extension", "fine_extensions", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
 
 #: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
 _REPRODUCE_RTOL = 1e-6
@@ -72,6 +72,13 @@ def fine_extension(cfg: Mapping, lambda_min_m: float, step_m: float, q_radpm, C_
     if tail == "window":
         return PsdExtension(lambda_min_m, start, decades)
     return PsdExtension.for_surface(lambda_min_m, start, q_radpm, C_windows_m4, decades)
+
+
+def fine_extensions(cfg: Mapping, step_m: float, q_radpm, C_windows_m4) -> list[PsdExtension]:
+    """:func:`fine_extension` at every node of :func:`fine_nodes` (the surface's tail found once)."""
+    nodes = fine_nodes(cfg)
+    base = fine_extension(cfg, 10.0 ** nodes[0], step_m, q_radpm, C_windows_m4)
+    return [dataclasses.replace(base, lambda_min_m=10.0 ** float(lg)) for lg in nodes]
 
 
 def pressure_nodes(cfg: Mapping) -> np.ndarray:
@@ -186,12 +193,10 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         fine = None
         if fine_cfg is not None:
             if surface not in tails:
-                # The surface's tail does not depend on the wavelength continued to: found once per surface.
-                tails[surface] = fine_extension(fine_cfg, 10.0 ** fine_nodes(fine_cfg)[0], sp.dx_m, sp.q_radpm,
-                                                sp.C_m4)
+                tails[surface] = {float(lg): e for lg, e in zip(fine_nodes(fine_cfg), fine_extensions(
+                    fine_cfg, sp.dx_m, sp.q_radpm, sp.C_m4))}
             fine = _ratio_table(zero, fine_nodes(fine_cfg), lambda lg: estimate_function(
-                sp, cond, params, rubber, extension=dataclasses.replace(tails[surface],
-                                                                        lambda_min_m=10.0 ** lg))(0.0))
+                sp, cond, params, rubber, extension=tails[surface][lg])(0.0))
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:

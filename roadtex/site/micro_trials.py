@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share
-from roadtex.diagnosis.micro_records import fine_extension, fine_nodes, pressure_nodes
+from roadtex.diagnosis.micro_records import fine_extensions, fine_nodes, pressure_nodes
 from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
 from roadtex.friction.force_table import TableOrigin
@@ -154,10 +154,7 @@ class MicroTrial:
             fine_loads = []
             if resolved_m is not None and fine_cfg is not None:
                 seen = self._model_surface(resolved_m)
-                tail = fine_extension(fine_cfg, 10.0 ** fine_nodes(fine_cfg)[0], resolved_m / 2.0, seen.q_radpm,
-                                      seen.C_m4)
-                for lg in fine_nodes(fine_cfg):
-                    ext = dataclasses.replace(tail, lambda_min_m=10.0 ** lg)
+                for ext in fine_extensions(fine_cfg, resolved_m / 2.0, seen.q_radpm, seen.C_m4):
                     fine_loads.append(dataclasses.replace(self._model_surface(resolved_m, ext), spec=cold).loaded(d))
             logs, temps = [], {}
             for v in self.speeds_m_min:
