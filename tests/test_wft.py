@@ -297,6 +297,10 @@ def test_manifest_accepts_a_wft_measurement(tmp_path):
     assert [r.id for r in c.wheel_force_runs("track")] == ["wft_a", "wft_trailer_block_1"]
     assert c.wheel_force_runs("elsewhere") == []
     assert c.wheel_force_runs()[0].metadata["wheels"] == ["left", "right"]
+    # A locked-wheel (skid) run says so; a free-rolling one may leave it out.
+    m["measurements"][-1]["metadata"]["brake"] = "locked"
+    write_manifest(m, root)
+    assert [r.metadata.get("brake", "free") for r in load_campaign(root).wheel_force_runs()] == ["locked", "free"]
 
 
 @pytest.mark.parametrize("metadata, field", [
@@ -307,6 +311,7 @@ def test_manifest_accepts_a_wft_measurement(tmp_path):
     ({"wheels": ["left", "left"]}, "measurements[1].metadata.wheels"),
     ({"wheels": ["Left"]}, "measurements[1].metadata.wheels[0]"),
     ({"repeat": 0}, "measurements[1].metadata.repeat"),
+    ({"brake": "handbrake"}, "measurements[1].metadata.brake"),
 ])
 def test_manifest_rejects_bad_wft_metadata(tmp_path, metadata, field):
     with pytest.raises(InputError) as err:
