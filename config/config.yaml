@@ -259,6 +259,7 @@ diagnosis:
     start_region_mm: 40
     shift_range_decades: [-3.0, 3.0]
     shift_step_decades: 0.25
+    ratio_shift_step_decades: 0.5
     loss_scale_range: [0.05, 20.0]
     master_shift_range_decades: [0.0, 0.0]
     loss_slope_range: [-1.0, 1.0]

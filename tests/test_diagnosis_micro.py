@@ -18,7 +18,8 @@ from roadtex.diagnosis.macro import report_json
 from roadtex.tables.diagnosis_tables import micro_table
 
 CFG = {"training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decades": [-3.0, 3.0],
-       "shift_step_decades": 0.25, "loss_scale_range": [0.05, 20.0], "master_shift_range_decades": [0.0, 0.0],
+       "shift_step_decades": 0.25, "ratio_shift_step_decades": 0.5, "loss_scale_range": [0.05, 20.0],
+       "master_shift_range_decades": [0.0, 0.0],
        "loss_slope_range": [-1.0, 1.0], "loss_slope_step": 0.05, "tg_range_C": [-70.0, -15.0], "tg_step_K": 2.5,
        "warmup_length_range_mm": [2.0, 200.0],
        "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,

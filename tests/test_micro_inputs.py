@@ -1,5 +1,7 @@
-"""Bad input to the micro diagnosis's readers and configuration, and the PSD continuation against its closed form."""
+"""Bad input to the micro diagnosis's readers and configuration, the PSD continuation against its closed form, and the
+sub-resolution ratio at shifted master curves against the continued estimate itself."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -119,3 +121,83 @@ def test_fine_extension_takes_the_configured_tail():
     assert own.tail is None and own.lambda_min_m == 0.02e-3
     with pytest.raises(ValueError, match="tail must be one of surface, window"):
         fine_extension({"fine_texture": {**cfg["fine_texture"], "tail": "median"}}, 0.02e-3, 0.12e-3, q, C)
+
+
+# ---------------------------------------------------------------------------
+# The sub-resolution and pressure ratios at any shift of the master curve
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def window_case():
+    """A small self-affine strip's window spectra, the Persson estimate's params and rubber, and its
+    shift table at the diagnosis's shifts."""
+    from roadtex.diagnosis.micro import estimate_function, shift_table
+    from roadtex.friction import estimate as est
+    from tests.test_friction_estimate import PARAMS, crop, self_affine_scan
+
+    params = dataclasses.replace(PARAMS, estimators=("persson",))
+    spectra = est.window_spectra(crop(self_affine_scan()), params)
+    rubber = params.build_rubber()
+    cond = {"speed_m_s": 0.05, "sigma0_Pa": 0.2e6, "temperature_C": 25.0}
+    nodes = shift_nodes({"shift_range_decades": [-1.0, 1.0], "shift_step_decades": 0.25})
+    table = shift_table(estimate_function(spectra, cond, params, rubber), nodes)
+    return spectra, cond, params, rubber, nodes, table
+
+
+def test_ratio_table_is_the_extended_estimate_at_every_computed_shift(window_case):
+    """The continued estimate at a shifted master curve is the estimate of the continued spectra at that
+    shift (not the unshifted ratio times the shifted estimate), computed only where a prediction asks."""
+    from roadtex.diagnosis.micro import estimate_function
+    from roadtex.diagnosis.micro_records import _ratio_table, ratio_shift_nodes
+
+    spectra, cond, params, rubber, nodes, table = window_case
+    shifts = ratio_shift_nodes({"ratio_shift_step_decades": 0.5}, nodes)
+    np.testing.assert_allclose(shifts, [-1.0, -0.5, 0.0, 0.5, 1.0])
+    lgs = np.log10([0.02e-3, 0.06e-3])
+    tail = PsdExtension(1e-5, 4 * spectra.dx_m, 0.5)
+    changed = [estimate_function(spectra, cond, params, rubber,
+                                 extension=dataclasses.replace(tail, lambda_min_m=10.0 ** lg)) for lg in lgs]
+    ratio = _ratio_table(table, lgs, shifts, changed)
+    assert ratio.evaluated == 0  # nothing away from the study's shift until asked
+    np.testing.assert_allclose(table(0.0) * ratio(lgs[0]), changed[0](0.0), rtol=1e-12)
+    assert ratio.evaluated == 0
+    for k, lg in enumerate(lgs):
+        for d in (-1.0, 0.5):
+            np.testing.assert_allclose(table(d) * ratio(lg, d), changed[k](d), rtol=1e-9)
+    assert ratio.evaluated == 4
+    # The continuation matters at each reduced speed differently: a shift-independent ratio would be wrong.
+    frozen = table(0.5) * ratio(lgs[0])
+    assert np.max(np.abs(frozen / changed[0](0.5) - 1.0)) > 0.01
+    # Between computed shifts and nodes: log-linear in both, within the two ends.
+    mid = ratio(0.5 * (lgs[0] + lgs[1]), 0.25)
+    ends = np.vstack([ratio(lg, d) for lg in lgs for d in (0.0, 0.5)])
+    assert np.all(mid >= ends.min(axis=0) - 1e-12) and np.all(mid <= ends.max(axis=0) + 1e-12)
+    np.testing.assert_allclose(mid, np.sqrt(np.sqrt(np.prod(ends, axis=0))), rtol=1e-12)
+    # Per-position shifts (a warm-up's temperatures along the run) and clamping beyond the shifts.
+    d = np.linspace(-0.5, 1.5, table.mu.shape[1])
+    along = ratio(lgs[1], d)
+    for i in (0, d.size - 1):
+        np.testing.assert_allclose(along[i], ratio(lgs[1], min(d[i], 1.0))[i], rtol=1e-12)
+
+
+def test_ratio_table_refuses_what_it_cannot_use(window_case):
+    from roadtex.diagnosis.micro import MicroRecord, RatioTable, ShiftTable
+    from roadtex.diagnosis.micro_records import ratio_shift_nodes
+
+    zero = ShiftTable(np.array([-5.0, -4.0]), np.ones((2, 3)))
+    with pytest.raises(ValueError, match="0 among them"):
+        RatioTable(zero, [0.5, 1.0], lambda k, j: np.ones(3))
+    bad = RatioTable(zero, [0.0, 1.0], lambda k, j: np.ones(4))
+    with pytest.raises(ValueError, match="shape"):
+        bad(-4.5, 0.5)
+    # A shift table given as a record's ratio is one that does not depend on the shift.
+    rec = MicroRecord("s", 1.0, 1.0, np.arange(3.0), np.ones(3), ShiftTable(np.array([-1.0, 1.0]), np.ones((2, 3))),
+                      20.0, 20.0, 20.0, fine=zero)
+    assert isinstance(rec.fine, RatioTable)
+    np.testing.assert_array_equal(rec.fine(-4.5, 0.7), zero(-4.5))
+    nodes = window_case[4]
+    with pytest.raises(ValueError, match="ratio_shift_step_decades"):
+        ratio_shift_nodes({"ratio_shift_step_decades": 0.3}, nodes)
+    with pytest.raises(ValueError, match="ratio_shift_step_decades"):
+        ratio_shift_nodes({"ratio_shift_step_decades": 0.0}, nodes)

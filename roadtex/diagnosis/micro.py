@@ -49,8 +49,10 @@ candidate                  extension                                      parame
 
 With a tilt the prediction takes the temperature ``(r - 1) (T_after -
 T_before)`` hotter and the estimate at the pressure ``r sigma0`` (the record's pressure table: the
-estimate's ratio at pressure factors, at the study's shift, applied at any
-other shift, as the sub-resolution ratio is).
+estimate's ratio at pressure factors). The pressure and sub-resolution ratios
+are taken at the prediction's own shift (:class:`RatioTable`, computed when
+first needed), so the extended estimate keeps its own sensitivity to the
+temperature.
 
 Nothing here knows the virtual bench: it reads the friction stage's
 artefacts (docs/formats.md) and the friction library's estimator.
@@ -71,8 +73,8 @@ from roadtex.diagnosis.signatures import parabola_vertex
 from roadtex.friction.rubber import WLF_TS_OFFSET_K, ShiftedModulus, wlf_log10_aT
 from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "PartialContact", "RubberWarmup",
-           "ShiftTable", "cop_share",
+__all__ = ["Adhesion", "FineTexture", "FlashTemperature", "LossScale", "MicroRecord", "PartialContact", "RatioTable",
+           "RubberWarmup", "ShiftTable", "cop_share",
            "extended_predictions", "micro_candidates", "micro_cases", "predict", "read_micro_extended",
            "read_micro_report", "run_micro_diagnosis", "shift_table", "training_speeds"]
 
@@ -119,18 +121,117 @@ class ShiftTable:
         k = np.clip(np.searchsorted(self.delta, d, side="right") - 1, 0, self.delta.size - 2)
         w = (d - self.delta[k]) / (self.delta[k + 1] - self.delta[k])
         cols = np.arange(n_x)
-        a, b = self.mu[k, cols], self.mu[k + 1, cols]
         # log-linear where both ends are positive (mu changes by decades over a decade of shift), else linear.
-        pos = (a > 0) & (b > 0)
-        out = (1.0 - w) * a + w * b
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out[pos] = np.exp((1.0 - w[pos]) * np.log(a[pos]) + w[pos] * np.log(b[pos]))
-        return out
+        return _log_blend(self.mu[k, cols], self.mu[k + 1, cols], w)
 
     def clamped(self, delta) -> bool:
         """Whether any requested shift lies outside the table."""
         d = np.asarray(delta, dtype=np.float64)
         return bool(np.any(d < self.delta[0] - 1e-12) or np.any(d > self.delta[-1] + 1e-12))
+
+
+class RatioTable:
+    """A factor on the estimate along x at nodes of a parameter, at any shift of the master curve.
+
+    The sub-resolution and pressure candidates multiply the estimate by the
+    ratio of the estimate with their change (the spectra continued to a
+    shortest wavelength, the pressure raised by a factor) to the estimate
+    itself, both at the same shift of the master curve. The ratio depends on
+    the shift: the rubber's loss weighs the added short waves or the deeper
+    contact differently at each reduced speed (on the study's concrete the
+    continuation to 0.018 mm multiplies the estimate by 3.5 one decade warm
+    of the study's temperature, 2.8 at it and 2.7 one decade cold). Taken at
+    the study's shift for every shift, the extended estimate would keep the
+    unextended one's sensitivity to temperature, which is what the warm-up,
+    Tg and tilt candidates fit.
+
+    Parameters
+    ----------
+    zero : ShiftTable
+        The ratio at the study's shift (0), one row per node; its ``delta``
+        are the nodes (``log10`` of the parameter).
+    shifts : array_like, optional
+        The shifts (decades, increasing, 0 among them) the ratio is known at
+        away from 0; log-linear between them, clamped to their ends.
+    row : callable, optional
+        ``row(k, j) -> ratio along x`` at node ``k`` and shift ``shifts[j]``,
+        called once per pair when a prediction first needs it (a candidate
+        that changes the temperature needs the two nodes its parameter lies
+        between, at the shifts its temperatures span); ``zero`` gives the
+        rows at shift 0. None: the ratio does not depend on the shift.
+    """
+
+    def __init__(self, zero: ShiftTable, shifts=None, row=None):
+        self.zero, self.row, self.shifts = zero, row, None
+        self._rows: dict[tuple[int, int], np.ndarray] = {}
+        if row is not None:
+            d = np.asarray(shifts, dtype=np.float64)
+            at_zero = np.flatnonzero(np.isclose(d, 0.0, rtol=0.0, atol=1e-12))
+            if d.ndim != 1 or d.size < 2 or not np.all(np.diff(d) > 0) or at_zero.size != 1:
+                raise ValueError("a ratio table's shifts must be at least two increasing values with 0 among them")
+            self.shifts, self._zero_index = d, int(at_zero[0])
+
+    @property
+    def delta(self) -> np.ndarray:
+        """The parameter's nodes (``log10``), as a :class:`ShiftTable`'s ``delta``."""
+        return self.zero.delta
+
+    @property
+    def evaluated(self) -> int:
+        """How many (node, shift) rows away from shift 0 have been computed."""
+        return len(self._rows)
+
+    def clamped(self, value) -> bool:
+        """Whether the parameter lies outside the nodes."""
+        return self.zero.clamped(value)
+
+    def _at(self, k: int, j: int) -> np.ndarray:
+        if j == self._zero_index:
+            return self.zero.mu[k]
+        if (k, j) not in self._rows:
+            row = np.asarray(self.row(k, j), dtype=np.float64)
+            if row.shape != self.zero.mu.shape[1:]:
+                raise ValueError(f"a ratio table's row has shape {row.shape}, expected {self.zero.mu.shape[1:]}")
+            self._rows[(k, j)] = row
+        return self._rows[(k, j)]
+
+    def _node(self, k: int, d: np.ndarray) -> np.ndarray:
+        """The ratio at node ``k`` at the shifts ``d`` (one per position)."""
+        s = self.shifts
+        d = np.clip(d, s[0], s[-1])
+        j = np.clip(np.searchsorted(s, d, side="right") - 1, 0, s.size - 2)
+        u = (d - s[j]) / (s[j + 1] - s[j])
+        lo, hi = np.empty(d.size), np.empty(d.size)
+        for jj in np.unique(j):
+            at = j == jj
+            lo[at] = self._at(k, int(jj))[at]
+            # A shift on a node needs no row above it.
+            hi[at] = self._at(k, int(jj) + 1)[at] if np.any(u[at] > 0) else lo[at]
+        return _log_blend(lo, hi, u)
+
+    def __call__(self, value: float, delta=0.0) -> np.ndarray:
+        """The ratio along x at the parameter ``value`` (``log10``, clamped to the nodes) and the shift
+        ``delta`` (scalar or one per position, clamped to the shifts): log-linear in both."""
+        n_x = self.zero.mu.shape[1]
+        d = np.broadcast_to(np.asarray(delta, dtype=np.float64), (n_x,))
+        if self.row is None or not np.any(np.abs(d) > 1e-12):
+            return self.zero(value)
+        nodes = self.zero.delta
+        v = float(np.clip(value, nodes[0], nodes[-1]))
+        k = int(np.clip(np.searchsorted(nodes, v, side="right") - 1, 0, nodes.size - 2))
+        w = (v - nodes[k]) / (nodes[k + 1] - nodes[k])
+        a = self._node(k, d)
+        b = self._node(k + 1, d) if w > 0 else a
+        return _log_blend(a, b, np.full(n_x, w))
+
+
+def _log_blend(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``a`` to ``b`` at weights ``w``: log-linear where both are positive, else linear."""
+    out = (1.0 - w) * a + w * b
+    pos = (a > 0) & (b > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[pos] = np.exp((1.0 - w[pos]) * np.log(a[pos]) + w[pos] * np.log(b[pos]))
+    return out
 
 
 def shift_table(estimate, deltas) -> ShiftTable:
@@ -187,16 +288,19 @@ class MicroRecord:
         The estimate at shifts of the master curve (``delta = 0``: as estimated).
     T_estimate_C, T_before_C, T_after_C : float
         The estimate's rubber temperature and the thermal frames'.
-    fine : ShiftTable or None
+    fine : RatioTable or None
         The ratio of the estimate with the PSD continued below the scan's
         resolution to the estimate, along x, at ``log10`` of the continued
         spectrum's shortest wavelength (m) on a grid
-        (:class:`~roadtex.friction.psd_extension.PsdExtension`); None: the
-        sub-resolution candidate is not evaluated.
-    pressure : ShiftTable or None
+        (:class:`~roadtex.friction.psd_extension.PsdExtension`), at any shift
+        of the master curve; None: the sub-resolution candidate is not
+        evaluated. A :class:`ShiftTable` (the ratio at the study's shift) is
+        taken as a ratio that does not depend on the shift.
+    pressure : RatioTable or None
         The ratio of the estimate at ``10^p`` times its pressure to the
-        estimate, along x, at ``p`` on a grid (decades); with ``face`` the
-        partial-contact candidate's inputs. None: not evaluated.
+        estimate, along x, at ``p`` on a grid (decades), at any shift; with
+        ``face`` the partial-contact candidate's inputs. None: not
+        evaluated. A :class:`ShiftTable` as for ``fine``.
     face : TiltedFace or None
         The block face's contact law from the imprints.
     load_N : float or None
@@ -218,11 +322,16 @@ class MicroRecord:
     T_estimate_C: float
     T_before_C: float
     T_after_C: float
-    fine: ShiftTable | None = None
-    pressure: ShiftTable | None = None
+    fine: RatioTable | None = None
+    pressure: RatioTable | None = None
     face: TiltedFace | None = None
     load_N: float | None = None
     cop_share: float | None = None
+
+    def __post_init__(self):
+        for name in ("fine", "pressure"):
+            if isinstance(getattr(self, name), ShiftTable):
+                setattr(self, name, RatioTable(getattr(self, name)))
 
     @property
     def case_id(self) -> str:
@@ -329,10 +438,10 @@ def _parts(case: Case, state: Mapping) -> tuple[np.ndarray, np.ndarray]:
         log_red = math.log10(case.meta["speed_m_s"]) + shift
         hysteresis = hysteresis * 10.0 ** (state["loss_slope"] * (log_red - state["log10_reference_speed_m_s"]))
     if state["fine_lambda_m"] is not None:
-        # The continuation's ratio, taken at the study's shift, applied at any other (documented approximation).
-        hysteresis = hysteresis * r.fine(math.log10(state["fine_lambda_m"]))
+        # The continuation's ratio at the same shift (RatioTable): the extended estimate's own temperature sensitivity.
+        hysteresis = hysteresis * r.fine(math.log10(state["fine_lambda_m"]), table_shift)
     if state["edge_drop_m"] is not None:
-        hysteresis = hysteresis * r.pressure(math.log10(_contact_ratio(case, state)))
+        hysteresis = hysteresis * r.pressure(math.log10(_contact_ratio(case, state)), table_shift)
     peak = state["adhesion_log10_peak_m_s"]
     if peak is None:
         return hysteresis, np.zeros_like(hysteresis)

@@ -18,12 +18,13 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share, estimate_function, shift_table
+from roadtex.diagnosis.micro import MicroRecord, RatioTable, ShiftTable, cop_share, estimate_function, shift_table
 from roadtex.errors import InputError
 from roadtex.friction.psd_extension import TAILS, PsdExtension
 from roadtex.friction.tilted_face import TiltedFace
 
-__all__ = ["contact_face", "fine_extension", "fine_extensions", "fine_nodes", "micro_records", "pressure_nodes", "shift_nodes"]
+__all__ = ["contact_face", "fine_extension", "fine_extensions", "fine_nodes", "micro_records", "pressure_nodes",
+           "ratio_shift_nodes", "shift_nodes"]
 
 #: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
 _REPRODUCE_RTOL = 1e-6
@@ -37,6 +38,22 @@ def shift_nodes(cfg: Mapping) -> np.ndarray:
         raise ValueError("diagnosis.micro.shift_range_decades must bracket 0 and shift_step_decades be > 0")
     n_lo, n_hi = int(math.floor(-lo / step + 1e-9)), int(math.floor(hi / step + 1e-9))
     return np.arange(-n_lo, n_hi + 1) * step
+
+
+def ratio_shift_nodes(cfg: Mapping, nodes=None) -> np.ndarray:
+    """The shifts the sub-resolution and pressure ratios are computed at away from 0, decades: the
+    shift table's ``nodes`` (default :func:`shift_nodes`) at multiples of ``ratio_shift_step_decades``,
+    so the unextended estimate there is a node of the table, not an interpolation."""
+    nodes = shift_nodes(cfg) if nodes is None else np.asarray(nodes, dtype=np.float64)
+    step = float(cfg["ratio_shift_step_decades"])
+    if not step > 0:
+        raise ValueError(f"diagnosis.micro.ratio_shift_step_decades must be > 0, got {step:g}")
+    k = nodes / step
+    chosen = nodes[np.isclose(k, np.round(k), rtol=0.0, atol=1e-9)]
+    if chosen.size < 2 or not np.any(np.isclose(chosen, 0.0, rtol=0.0, atol=1e-12)):
+        raise ValueError(f"diagnosis.micro.ratio_shift_step_decades ({step:g}) must be a multiple of "
+                         f"shift_step_decades with two or more of its multiples in shift_range_decades")
+    return chosen
 
 
 def _frame_temperatures(temperatures: pd.DataFrame, runs: Sequence[str], path: str) -> tuple[float, float]:
@@ -115,11 +132,17 @@ def contact_face(areas: pd.DataFrame, block_length_m: float, block_width_m: floa
                          f"{block_width_m * 1e3:g} mm face: {err}") from err
 
 
-def _ratio_table(zero: np.ndarray, nodes: np.ndarray, estimate_at) -> ShiftTable:
-    """The estimate at each node over the study's estimate ``zero``; a flat window (no estimate) stays 1."""
-    zero_safe = np.where(zero > 0, zero, np.nan)
-    rows = [np.where(np.isfinite(zero_safe), estimate_at(float(lg)) / zero_safe, 1.0) for lg in nodes]
-    return ShiftTable(nodes, np.vstack(rows))
+def _ratio(changed: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """The changed estimate over the estimate; a flat window (no estimate) stays 1."""
+    base = np.where(base > 0, base, np.nan)
+    return np.where(np.isfinite(base), changed / base, 1.0)
+
+
+def _ratio_table(table: ShiftTable, nodes: np.ndarray, shifts: np.ndarray, changed) -> RatioTable:
+    """The estimate changed to each node (``changed[k](shift) -> mu along x``) over the estimate, at shift 0
+    and, when first needed, at ``shifts``."""
+    zero = ShiftTable(nodes, np.vstack([_ratio(f(0.0), table(0.0)) for f in changed]))
+    return RatioTable(zero, shifts, lambda k, j: _ratio(changed[k](float(shifts[j])), table(float(shifts[j]))))
 
 
 def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temperatures: pd.DataFrame,
@@ -159,6 +182,7 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
     from roadtex.friction.study import estimate_column, estimate_params
 
     column = estimate_column(model["estimator"], model["rubber_model"])
+    ratio_shifts = ratio_shift_nodes(fine_cfg, nodes) if fine_cfg is not None else None
     faces: dict = {}
     tails: dict = {}
     native = {s: min(k[3] for k in estimates if k[0] == s) for s in {k[0] for k in estimates}}
@@ -195,8 +219,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
             if surface not in tails:
                 tails[surface] = {float(lg): e for lg, e in zip(fine_nodes(fine_cfg), fine_extensions(
                     fine_cfg, sp.dx_m, sp.q_radpm, sp.C_m4))}
-            fine = _ratio_table(zero, fine_nodes(fine_cfg), lambda lg: estimate_function(
-                sp, cond, params, rubber, extension=tails[surface][lg])(0.0))
+            lgs = fine_nodes(fine_cfg)
+            fine = _ratio_table(table, lgs, ratio_shifts, [estimate_function(
+                sp, cond, params, rubber, extension=tails[surface][float(lg)]) for lg in lgs])
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:
@@ -209,8 +234,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
                     progress(f"partial-contact candidate left out: {err}")
         face = faces.get(surface)
         if face is not None:
-            pressure = _ratio_table(zero, pressure_nodes(fine_cfg), lambda lg: estimate_function(
-                sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** lg}, params, rubber)(0.0))
+            lgs = pressure_nodes(fine_cfg)
+            pressure = _ratio_table(table, lgs, ratio_shifts, [estimate_function(
+                sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** float(lg)}, params, rubber) for lg in lgs])
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
                                    T_before, T_after, fine, pressure, face, float(cond["fz_N"]),
                                    cop_share(cond.get("cop_offset_mm"), sp.params["block_length_m"])))

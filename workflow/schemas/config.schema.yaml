@@ -731,6 +731,7 @@ properties:
             default: [-3.0, 3.0]
             description: "Shifts of the master curve the estimate is tabulated at (decades of frequency; must bracket 0). Candidates that ask for more are clamped to it."
           shift_step_decades: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Step of the shift table (log-linear interpolation between steps)."}
+          ratio_shift_step_decades: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Step of the shifts the sub-resolution and pressure candidates' ratios to the estimate are computed at (a multiple of shift_step_decades; log-linear between, each shift computed when a candidate first needs it). The ratio depends on the shift (the continued texture weighs differently at each reduced speed), so it sets the extended estimate's temperature sensitivity; 0.5 decades interpolates the study's ratios within 4 % (largest log error over +-3 decades; 13-15 % at 1 decade)."}
           loss_scale_range:
             type: array
             items: {type: number, exclusiveMinimum: 0}
