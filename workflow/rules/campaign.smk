@@ -54,50 +54,33 @@ if GENERATED:
         script:
             "../../scripts/generate_campaign.py"
 
-    rule generate_wft_run:
-        output:
-            log=f"{CAMPAIGN_DIR}/wft/trailer_{{speed}}kmh_r{{repeat}}.csv",
-            truth=multiext(
-                f"{CAMPAIGN_DIR}/truth/wft/trailer_{{speed}}kmh_r{{repeat}}",
-                ".parquet",
-                ".json",
-            ),
-        log:
-            "results/logs/generate_campaign/wft_{speed}kmh_r{repeat}.log",
-        benchmark:
-            "results/benchmarks/generate_campaign/wft_{speed}kmh_r{repeat}.tsv"
-        wildcard_constraints:
-            speed=r"[0-9.]+",
-            repeat=r"[0-9]+",
-        params:
-            campaign=SITE_CONFIG,
-            part=lambda w: f"wft_{w.repeat}",
-            out_dir=lambda w, output: str(Path(output.log).parents[1]),
-        script:
-            "../../scripts/generate_campaign.py"
+    # The free-rolling repeats and the locked-wheel (skid) repeats (the same trailer towed
+    # with both wheels braked): one rule each, one job per speed and repeat.
+    for _tag in ("", "_locked"):
 
-    # The locked-wheel (skid) repeats: the same trailer towed with both wheels braked.
-    rule generate_wft_locked_run:
-        output:
-            log=f"{CAMPAIGN_DIR}/wft/trailer_{{speed}}kmh_locked_r{{repeat}}.csv",
-            truth=multiext(
-                f"{CAMPAIGN_DIR}/truth/wft/trailer_{{speed}}kmh_locked_r{{repeat}}",
-                ".parquet",
-                ".json",
-            ),
-        log:
-            "results/logs/generate_campaign/wft_{speed}kmh_locked_r{repeat}.log",
-        benchmark:
-            "results/benchmarks/generate_campaign/wft_{speed}kmh_locked_r{repeat}.tsv"
-        wildcard_constraints:
-            speed=r"[0-9.]+",
-            repeat=r"[0-9]+",
-        params:
-            campaign=SITE_CONFIG,
-            part=lambda w: f"wft_locked_{w.repeat}",
-            out_dir=lambda w, output: str(Path(output.log).parents[1]),
-        script:
-            "../../scripts/generate_campaign.py"
+        rule:
+            name:
+                f"generate_wft{_tag}_run"
+            output:
+                log=f"{CAMPAIGN_DIR}/wft/trailer_{{speed}}kmh{_tag}_r{{repeat}}.csv",
+                truth=multiext(
+                    f"{CAMPAIGN_DIR}/truth/wft/trailer_{{speed}}kmh{_tag}_r{{repeat}}",
+                    ".parquet",
+                    ".json",
+                ),
+            log:
+                f"results/logs/generate_campaign/wft_{{speed}}kmh{_tag}_r{{repeat}}.log",
+            benchmark:
+                f"results/benchmarks/generate_campaign/wft_{{speed}}kmh{_tag}_r{{repeat}}.tsv"
+            wildcard_constraints:
+                speed=r"[0-9.]+",
+                repeat=r"[0-9]+",
+            params:
+                campaign=SITE_CONFIG,
+                part=wft_part(_tag),
+                out_dir=lambda w, output: str(Path(output.log).parents[1]),
+            script:
+                "../../scripts/generate_campaign.py"
 
     from roadtex.site.instruments import micro_campaign as _micro
 

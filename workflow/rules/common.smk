@@ -162,6 +162,12 @@ def campaign_root(relative):
     return lambda w, output: str(output[0])[: -len(relative) - 1]
 
 
+def wft_part(tag):
+    """The generator's part of a trailer repeat: ``wft_<k>`` (free rolling, ``tag`` "") or
+    ``wft_locked_<k>`` (``tag`` "_locked")."""
+    return lambda w: f"wft{tag}_{w.repeat}"
+
+
 def campaign_targets():
     """Every file of a generated campaign (a user's campaign exists already)."""
     if not GENERATED:
@@ -712,6 +718,12 @@ def skid_run_files():
         for r in MACRO_PLAN["skid"]
         for f in ("series.parquet", "run.json")
     ]
+
+
+def model_run_extension(plan):
+    """The extension of a model run ``{run}`` of the macro plan's ``plan`` ("runs": the
+    sensitivities, "skid": the locked-wheel runs)."""
+    return lambda w: MACRO_PLAN[plan][w.run]
 
 
 DIAG_MICRO = DIAGNOSIS["micro"]

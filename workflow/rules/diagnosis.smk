@@ -4,51 +4,37 @@
 # Only when the campaign has what the diagnosis needs (common.smk, _macro_plan).
 if MACRO_PLAN is not None:
 
-    rule diagnosis_sensitivity:
-        input:
-            manifest=MANIFEST,
-            grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
-        output:
-            series="results/diagnosis/macro/sensitivity/{run}/series.parquet",
-            meta="results/diagnosis/macro/sensitivity/{run}/run.json",
-        log:
-            "results/logs/diagnosis_sensitivity/{run}.log",
-        benchmark:
-            "results/benchmarks/diagnosis_sensitivity/{run}.tsv"
-        params:
-            extension=lambda w: MACRO_PLAN["runs"][w.run],
-            section=TRAILER_SECTION,
-            vehicle=VEHICLE,
-            speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
-            tyre=DIAG_MACRO["tyre_resolution"],
-            res=lambda w: float(MACRO_PLAN["res"]),
-            locked=False,
-        script:
-            "../../scripts/simulate_extension.py"
+    # The model's runs the candidates need, one job each: the free-rolling sensitivities of
+    # the force channels (the baseline with one term perturbed) and the locked-wheel (skid)
+    # runs of the skid channel (its baseline and the sensitivities its candidates need).
+    for _rule, _kind, _plan, _locked in (
+        ("diagnosis_sensitivity", "sensitivity", "runs", False),
+        ("diagnosis_skid_run", "skid", "skid", True),
+    ):
 
-    # The model's locked-wheel (skid) runs for the skid channel: its baseline and the
-    # sensitivities the channel's candidates need, one job each.
-    rule diagnosis_skid_run:
-        input:
-            manifest=MANIFEST,
-            grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
-        output:
-            series="results/diagnosis/macro/skid/{run}/series.parquet",
-            meta="results/diagnosis/macro/skid/{run}/run.json",
-        log:
-            "results/logs/diagnosis_skid_run/{run}.log",
-        benchmark:
-            "results/benchmarks/diagnosis_skid_run/{run}.tsv"
-        params:
-            extension=lambda w: MACRO_PLAN["skid"][w.run],
-            section=TRAILER_SECTION,
-            vehicle=VEHICLE,
-            speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
-            tyre=DIAG_MACRO["tyre_resolution"],
-            res=lambda w: float(MACRO_PLAN["res"]),
-            locked=True,
-        script:
-            "../../scripts/simulate_extension.py"
+        rule:
+            name:
+                _rule
+            input:
+                manifest=MANIFEST,
+                grid=lambda w: f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
+            output:
+                series=f"results/diagnosis/macro/{_kind}/{{run}}/series.parquet",
+                meta=f"results/diagnosis/macro/{_kind}/{{run}}/run.json",
+            log:
+                f"results/logs/{_rule}/{{run}}.log",
+            benchmark:
+                f"results/benchmarks/{_rule}/{{run}}.tsv"
+            params:
+                extension=model_run_extension(_plan),
+                section=TRAILER_SECTION,
+                vehicle=VEHICLE,
+                speed_kmh=lambda w: float(MACRO_PLAN["speed"]),
+                tyre=DIAG_MACRO["tyre_resolution"],
+                res=lambda w: float(MACRO_PLAN["res"]),
+                locked=_locked,
+            script:
+                "../../scripts/simulate_extension.py"
 
     rule diagnose_macro:
         input:
