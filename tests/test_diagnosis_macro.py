@@ -20,6 +20,7 @@ from roadtex.diagnosis.macro import (
     report_json,
     run_macro_diagnosis,
     sensitivity_runs,
+    skid_plan_problem,
 )
 from roadtex.errors import InputError
 from roadtex.surface.grid import RoadGrid
@@ -485,3 +486,19 @@ def test_candidate_settings_the_runs_would_waste_are_refused_when_the_runs_are_p
         sensitivity_runs({**base, "axle_mode_frequencies_Hz": [8.0, 12.0]}, SEGMENTS)
     with pytest.raises(ValueError, match="bracket 1"):
         sensitivity_runs({**CFG, "enveloping_probe_factor": 2.0, "enveloping_factor_range": [1.2, 5.0]}, SEGMENTS)
+
+
+def test_skid_plan_names_what_a_users_locked_repeats_lack():
+    """A user's campaign may number and time its locked-wheel repeats as it likes: the skid channel runs
+    only when the split by number and the model's speed work, else the reason says what is missing."""
+    assert skid_plan_problem([1, 2, 3, 4], [5.0] * 4, 2, 5.0) is None
+    assert skid_plan_problem([1, 5, 7], [5.0] * 3, 1, 5) is None  # numbers need not run 1..n
+    assert "3 locked-wheel repeats; it needs training_repeats + 2 = 4" in skid_plan_problem([1, 2, 3], [5.0] * 3,
+                                                                                            2, 5.0)
+    assert "[1, 1, 3, 4] repeat themselves" in skid_plan_problem([1, 1, 3, 4], [5.0] * 4, 2, 5.0)
+    # All above training_repeats: nothing fits; one above: one judge.
+    assert "numbered [3, 4, 5, 6]: one up to training_repeats = 2 fits" in skid_plan_problem([3, 4, 5, 6], [5.0] * 4,
+                                                                                              2, 5.0)
+    assert "numbered [0, 1, 2, 3, 4, 5]" in skid_plan_problem([0, 1, 2, 3, 4, 5], [5.0] * 6, 4, 5.0)
+    why = skid_plan_problem([1, 2, 3, 4], [5.0, 5.0, 10.0, 5.0], 2, 5.0)
+    assert "locked-wheel runs at [10.0] km/h" in why and "trailer_speed_kmh = 5 km/h" in why

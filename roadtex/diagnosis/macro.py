@@ -67,7 +67,7 @@ from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
+__all__ = ["SKID_CHANNEL", "skid_plan_problem", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
            "macro_candidates", "macro_cases", "read_skid", "run_macro_diagnosis", "sensitivity_runs", "skid_runs",
            "with_skid_mu"]
 
@@ -136,6 +136,40 @@ def skid_runs(cfg: Mapping, segments: Sequence[Mapping]) -> dict[str, dict]:
     """The sensitivity runs the locked-wheel runs need: the tyre re-fit's and the friction surfaces'
     (a subset of :func:`sensitivity_runs`, simulated with the wheels locked)."""
     return {n: e for n, e in sensitivity_runs(cfg, segments).items() if n.startswith(("tyre-", "mu-"))}
+
+
+def skid_plan_problem(repeats: Sequence[int], speeds_kmh: Sequence[float], training_repeats: int,
+                      model_speed_kmh: float) -> str | None:
+    """Why the locked-wheel repeats cannot be the skid channel, or None when they can.
+
+    The channel needs ``training_repeats + 2`` of them, uniquely numbered, one
+    numbered up to ``training_repeats`` (fits) and two above it (judge,
+    :func:`macro_cases` splits by number), all at the speed the model's locked
+    runs are simulated at.
+
+    Parameters
+    ----------
+    repeats, speeds_kmh : sequence
+        Each locked-wheel run's repeat number and speed (manifest metadata).
+    training_repeats : int
+        ``diagnosis.macro.training_repeats``.
+    model_speed_kmh : float
+        ``vehicle.study.trailer_speed_kmh``.
+    """
+    reps = [int(r) for r in repeats]
+    need = int(training_repeats) + 2
+    if len(reps) < need:
+        return f"{len(reps)} locked-wheel repeats; it needs training_repeats + 2 = {need}"
+    if len(set(reps)) != len(reps):
+        return f"the locked-wheel repeats' numbers {sorted(reps)} repeat themselves"
+    if not any(r <= training_repeats for r in reps) or sum(r > training_repeats for r in reps) < 2:
+        return (f"the locked-wheel repeats are numbered {sorted(reps)}: one up to training_repeats = "
+                f"{training_repeats} fits, two above it judge")
+    other = sorted({float(v) for v in speeds_kmh} - {float(model_speed_kmh)})
+    if other:
+        return (f"locked-wheel runs at {other} km/h; the model's locked runs are simulated at "
+                f"vehicle.study.trailer_speed_kmh = {float(model_speed_kmh):g} km/h")
+    return None
 
 
 #: Below this share of the run's median load a wheel is taken as unloaded: its -Fx/Fz is no friction.

@@ -608,6 +608,7 @@ wildcard_constraints:
 
 from roadtex.diagnosis.macro import (
     sensitivity_runs as _sensitivity_runs,
+    skid_plan_problem as _skid_plan_problem,
     skid_runs as _skid_runs,
 )
 
@@ -624,33 +625,15 @@ def _trailer_segments():
     return _CAMPAIGN.sections[TRAILER_SECTION]["segments"]
 
 
-def _skid_plan(need):
-    """None when the locked-wheel runs can be the diagnosis's skid channel, else why not: it needs
-    training_repeats + 2 of them, at least one numbered up to training_repeats and two above, all at
-    the speed the model's locked runs are simulated at."""
-    n_train = DIAG_MACRO["training_repeats"]
-    reps = [int(_WFT_META[m]["repeat"]) for m in WFT_LOCKED_RUNS]
-    speed = float(VEHICLE["study"]["trailer_speed_kmh"])
-    other = sorted(
-        {float(_WFT_META[m]["speed_kmh"]) for m in WFT_LOCKED_RUNS} - {speed}
+def _skid_plan():
+    """None when the locked-wheel runs can be the diagnosis's skid channel, else why not
+    (roadtex.diagnosis.macro.skid_plan_problem)."""
+    return _skid_plan_problem(
+        [_WFT_META[m]["repeat"] for m in WFT_LOCKED_RUNS],
+        [_WFT_META[m]["speed_kmh"] for m in WFT_LOCKED_RUNS],
+        DIAG_MACRO["training_repeats"],
+        VEHICLE["study"]["trailer_speed_kmh"],
     )
-    if len(reps) < need:
-        return (
-            f"{len(reps)} locked-wheel repeats; it needs training_repeats + 2 = {need}"
-        )
-    if len(set(reps)) != len(reps):
-        return f"the locked-wheel repeats' numbers {sorted(reps)} repeat themselves"
-    if not any(r <= n_train for r in reps) or sum(r > n_train for r in reps) < 2:
-        return (
-            f"the locked-wheel repeats are numbered {sorted(reps)}: one up to training_repeats = "
-            f"{n_train} fits, two above it judge"
-        )
-    if other:
-        return (
-            f"locked-wheel runs at {other} km/h; the model's locked runs are simulated at "
-            f"vehicle.study.trailer_speed_kmh = {speed:g} km/h"
-        )
-    return None
 
 
 def _macro_plan():
@@ -681,7 +664,7 @@ def _macro_plan():
             f"with the {DIAG_MACRO['tyre_resolution']} tyre to diagnose (Table 4 uses the standard tyre)"
         )
     base = f"results/vehicle/trailer/{res}mm_{speed}kmh_{DIAG_MACRO['tyre_resolution']}"
-    skid, why = {}, _skid_plan(need)
+    skid, why = {}, _skid_plan()
     if why is None:
         skid = {"baseline": {}, **_skid_runs(DIAG_MACRO, _trailer_segments())}
     elif WFT_LOCKED_RUNS:
