@@ -25,8 +25,9 @@ factors).
 
 Writes ``results/tables/diagnosis_benchmark.csv`` (or ``out_csv``) and prints
 the summary for docs/performance.md and docs/diagnosis.md. The ramp friction
-change is below what the runs can see: its cases are ``detectable = False``,
-not counted in the hit rate, and any claim in them still counts as false.
+change is below what free-rolling runs can see: its cases also record four
+locked-wheel repeats (their own site, with the model's locked runs) and are
+judged on the skid channel (``skid_mu``).
 """
 
 from __future__ import annotations
@@ -48,16 +49,20 @@ KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibrati
 #: Kinds towed at 15 km/h after a 3 m lead-in (their own site): at 5 km/h an axle mode is barely excited and a
 #: run-out mostly lifts the wheel; over the short lead-in the wheel turns half a revolution.
 FAST_KINDS = {"axle_mode", "tyre_runout"}
-#: The candidate that names each effect, and whether 5 km/h free-rolling runs can see it (tests pin both).
+#: Kinds whose site also records four locked-wheel (skid) repeats and simulates the model's locked runs: free
+#: rolling at 5 km/h cannot see a ramp-plate friction change, the skid channel can (bench/diagnosis_skid_bench.py
+#: has its own sweep of it with nulls).
+LOCKED_KINDS = {"ramp_friction"}
+#: The candidate that names each effect, and whether the runs of its site can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
          "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
          "ramp_friction": "surface_friction[ramp_plate]", "tyre_enveloping": "tyre_enveloping",
          "axle_mode": "axle_mode", "tyre_runout": "wheel_runout"}
 #: The channel each effect shows on.
 CHANNEL = {"ramp_unevenness": "fz_N", "wft_gain": "fz_N", "wft_crosstalk": "fy_N", "tyre_calibration": "fz_N",
-           "ramp_friction": "fy_N", "tyre_enveloping": "fz_N", "axle_mode": "fz_N", "tyre_runout": "fz_N"}
+           "ramp_friction": "skid_mu", "tyre_enveloping": "fz_N", "axle_mode": "fz_N", "tyre_runout": "fz_N"}
 DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": True,
-              "ramp_friction": False, "tyre_enveloping": True, "axle_mode": True, "tyre_runout": True}
+              "ramp_friction": True, "tyre_enveloping": True, "axle_mode": True, "tyre_runout": True}
 
 
 
@@ -136,17 +141,19 @@ def score(case: dict, report: dict) -> dict:
     hidden = {NAMES[e] for e in case["truth"]}
     claimed = {n for names in accepted.values() for n in names}
     row = {"case": case["case"], "kind": case["kind"], "truth": case["truth"], "accepted_fz": accepted["fz_N"],
-           "accepted_fy": accepted["fy_N"], "false_claim": bool(claimed - hidden),
+           "accepted_fy": accepted["fy_N"], "accepted_skid": accepted.get("skid_mu", []),
+           "false_claim": bool(claimed - hidden),
            "heldout_before_pct": report["channels"]["fz_N"]["error_before_pct"],
            "heldout_after_pct": report["channels"]["fz_N"]["error_after_pct"]}
     detectable = [e for e in case["truth"] if DETECTABLE[e]]
     row["detectable"] = bool(detectable)
     # A hit: every detectable hidden effect is named on its channel, and the first cause named there is hidden.
     row["hit"] = bool(detectable) and all(
-        NAMES[e] in accepted[CHANNEL[e]] and accepted[CHANNEL[e]][0] in hidden for e in detectable)
+        NAMES[e] in accepted.get(CHANNEL[e], []) and accepted[CHANNEL[e]][0] in hidden for e in detectable)
     errs = []
     for e, true in case["truth"].items():
-        found = [v for ch in ("fz_N", "fy_N") for v in report["channels"][ch]["accepted"] if v["name"] == NAMES[e]]
+        found = [v for ch in ("fz_N", "fy_N", "skid_mu") for v in report["channels"].get(ch, {}).get("accepted", [])
+                 if v["name"] == NAMES[e]]
         if found:
             errs.append(_rel_error(e, _value(found[0]), true))
             row[f"{e}_found"] = _value(found[0])
@@ -160,7 +167,7 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
     camp = copy.deepcopy(full["campaign"])
     t0 = time.perf_counter()
     site = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
-    fast = None
+    fast = locked = None
     setup_s = time.perf_counter() - t0
     rows = []
     for k in range(n_cases):
@@ -176,13 +183,22 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
                                   macro={k2: v for k2, v in study.items() if k2.startswith(("axle_mode_", "runout_"))})
                 setup_s += time.perf_counter() - t0
             here = fast
+        if case["kind"] in LOCKED_KINDS:
+            if locked is None:
+                t0 = time.perf_counter()
+                locked = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, locked=True)
+                setup_s += time.perf_counter() - t0
+            here = locked
         # Each case has its own repeats (noise, tracks, start marks) over the same block.
         t = time.perf_counter()
-        rep = here.diagnose(here.measured(case["effects"], draw=k + 1))
+        skid = (here.measured(case["effects"], draw=k + 1, brake="locked") if case["kind"] in LOCKED_KINDS
+                else None)
+        rep = here.diagnose(here.measured(case["effects"], draw=k + 1), locked=skid)
         row = score(case, rep)
         row["wall_s"] = time.perf_counter() - t
         rows.append(row)
-        print(f"case {k} {case['kind']}: fz {row['accepted_fz']} fy {row['accepted_fy']} hit={row['hit']} "
+        print(f"case {k} {case['kind']}: fz {row['accepted_fz']} fy {row['accepted_fy']} skid {row['accepted_skid']} "
+              f"hit={row['hit']} "
               f"false={row['false_claim']} err={row['max_param_rel_error']:.3g}", flush=True)
     df = pd.DataFrame(rows)
     df["truth"] = df["truth"].map(str)

@@ -534,11 +534,14 @@ class _MicroCandidate(Candidate):
     def state_change(self, case: Case, params: Mapping) -> dict:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def _state(self, case, params) -> dict:
+        """The case's extension state with this candidate's part set to ``params``."""
+        return {**case.meta["state"], **self.state_change(case, params)}
+
     def _clamped(self, case, params) -> str | None:
         # The estimate is tabulated at master-curve shifts of a finite range; beyond it the table holds
         # its end value, so a prediction there is not the estimate's.
-        state = {**case.meta["state"], **self.state_change(case, params)}
-        _, d = _shifts(case, state)
+        _, d = _shifts(case, self._state(case, params))
         table = case.meta["record"].table
         if table.clamped(d):
             return (f"needs the estimate at master-curve shifts {float(np.min(d)):.2f}..{float(np.max(d)):.2f} "
@@ -552,10 +555,10 @@ class _MicroCandidate(Candidate):
         why = self._clamped(case, params)
         if why is not None:
             raise ValueError(why)
-        return predict(case, {**case.meta["state"], **self.state_change(case, params)})
+        return predict(case, self._state(case, params))
 
     def update(self, case, params):
-        state = {**case.meta["state"], **self.state_change(case, params)}
+        state = self._state(case, params)
         return dataclasses.replace(case, predicted=predict(case, state), meta={**case.meta, "state": state})
 
     def check(self, cases, params):
