@@ -1,8 +1,9 @@
 """The macro diagnosis: measured trailer wheel forces against the baseline trailer simulation.
 
 Cases are the measured repeats (one per channel, :func:`roadtex.diagnosis.vehicle_cases.vehicle_case`),
-training or held out by repeat number. The candidates are linearised model
-extensions (:mod:`roadtex.vehicle.extension`): each has sensitivity runs, the
+training or held out by repeat number. The candidates are model extensions
+(:mod:`roadtex.vehicle.extension`), linearised or, for the enveloping factor and
+the axle mode, quadratic between their probes: each has sensitivity runs, the
 baseline re-simulated with one term perturbed by a known amount, and its
 fitted coefficients say how much of each perturbation the measurement asks
 for:
@@ -598,7 +599,12 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
 def macro_cases(measured: Sequence[tuple[pd.DataFrame, Mapping]], baseline: tuple[pd.DataFrame, Mapping],
                 sensitivities: Mapping[str, pd.DataFrame], channel: str, training_repeats: int,
                 comparison: Mapping, cross_channels=()) -> list[Case]:
-    """One case per measured repeat for ``channel``; repeats ``<= training_repeats`` train."""
+    """One case per measured repeat for ``channel``; repeats ``<= training_repeats`` train.
+
+    ``cross_channels``: other channels whose simulated signals each case
+    carries (for the cross-talk candidates: the transducer leaking one
+    channel into another).
+    """
     sim, sim_meta = baseline
     cases = []
     for series, meta in measured:
@@ -710,7 +716,9 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         ``channels``: per channel the :func:`~roadtex.diagnosis.engine.diagnose`
         result with each accepted cause's ``physical`` parameters;
         ``extension``: the extended model (:func:`extended_model`);
-        ``sensor_gains``: accepted gains per channel; ``uncovered_segments``:
+        ``sensor_gains``: accepted gains per channel; ``sensor_crosstalk``:
+        accepted leaks (target -> {source: coefficient}); ``training_repeats``
+        and ``profile_channel`` as configured; ``uncovered_segments``:
         modelled segments the runs do not cover whole (no profile candidate).
     """
     runs = sensitivity_runs(cfg, segments)
@@ -882,5 +890,6 @@ def read_report(path) -> dict:
             isinstance(k, (int, float)) and math.isfinite(k) for k in v.values()) for v in xt.values()):
         raise InputError(path, "sensor_crosstalk", f"a mapping target -> {{source: finite coefficient}}, got {xt!r}")
     if not isinstance(report["extension"], dict):
-        raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics)")
+        raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics, axle_mode, "
+                         "wheel_runout)")
     return report

@@ -20,7 +20,8 @@ is::
 with ``delta(x) = log10 aT(T(x); Tg) - log10 aT(T_est; Tg_model)`` (plus an
 optional shift of the whole master curve) and ``R`` the sub-resolution
 ratio. Its state (``s``, ``n``, ``Tg``, the warm-up length, ``a``, ``p``,
-``lambda_min``) is carried in the case
+``lambda_min``, the edge drop of a tilted block and the master curve's
+shift; :data:`BASE_STATE`) is carried in the case
 (:func:`predict`); each candidate fits its own part with the rest held:
 
 ========================== ============================================== ==========================
@@ -253,9 +254,13 @@ def shift_table(estimate, deltas) -> ShiftTable:
 def estimate_function(spectra, conditions: Mapping, params, rubber, extension=None):
     """``shift -> mu along the windows`` of the configured estimator at a measured condition.
 
-    ``params`` are the estimate's :class:`~roadtex.friction.estimate.EstimateParams`
-    (one estimator), ``rubber`` its material at the reference temperature.
-    WLF warnings (below Tg) are the estimate's own and are not repeated here.
+    ``conditions`` holds ``speed_m_s``, ``sigma0_Pa`` and ``temperature_C``
+    (an estimate's sidecar ``conditions``); ``params`` are the estimate's
+    :class:`~roadtex.friction.estimate.EstimateParams` (one estimator),
+    ``rubber`` its material at the reference temperature; ``extension`` an
+    optional :class:`~roadtex.friction.psd_extension.PsdExtension` (the
+    spectra continued below the scan's resolution). WLF warnings (below Tg)
+    are the estimate's own and are not repeated here.
     """
     from roadtex.friction.estimate import estimate_from_spectra
 
@@ -574,16 +579,19 @@ class _MicroCandidate(Candidate):
 
 class LossScale(_MicroCandidate):
     """Baseline re-fit of the rubber the estimate used: its master curve's level (the loss modulus
-    scaled; the estimate is linear in ``E''`` at fixed penetration) and its position (shifted in
-    frequency), the two things a loss taken from a hysteresis loop at 5-70 rad/s leaves
-    uncertain at the texture's frequencies. The scale in closed form at each shift of a grid."""
+    scaled; the estimate is linear in ``E''`` at fixed penetration), its log-log slope (the
+    estimate times ``(v aT / v_ref)^n``) and, when asked, its position (shifted in frequency):
+    what a loss taken from a hysteresis loop at 5-70 rad/s leaves uncertain at the texture's
+    frequencies. The scale in closed form at each slope and shift of a grid. The defaults are
+    the configuration's (``loss_scale_range``, ``master_shift_range_decades``,
+    ``loss_slope_range``, ``loss_slope_step``)."""
 
     name = "baseline_refit"
     signature = "residual in the span of the rubber's level and position: proportional to the estimate, " \
                 "or following its speed dependence"
 
-    def __init__(self, value_range=(0.05, 20.0), shift_range=(-2.0, 2.0), shift_step=0.25,
-                 slope_range=(-0.5, 0.5), slope_step=0.05):
+    def __init__(self, value_range=(0.05, 20.0), shift_range=(0.0, 0.0), shift_step=0.25,
+                 slope_range=(-1.0, 1.0), slope_step=0.05):
         self.range = tuple(float(v) for v in value_range)
         self.shifts = np.arange(float(shift_range[0]), float(shift_range[1]) + 1e-9, float(shift_step))
         self.slopes = np.arange(float(slope_range[0]), float(slope_range[1]) + 1e-9, float(slope_step))
@@ -632,7 +640,7 @@ class FlashTemperature(_MicroCandidate):
     name = "flash_temperature"
     signature = "residual growing with the measured temperature rise across speeds and displacements"
 
-    def __init__(self, tg_range_C=(-70.0, 0.0), step_K=2.5):
+    def __init__(self, tg_range_C=(-70.0, -15.0), step_K=2.5):
         self.grid = np.arange(float(tg_range_C[0]), float(tg_range_C[1]) + 1e-9, float(step_K))
         if self.grid.size < 3:
             raise ValueError("diagnosis.micro.tg_range_C must span at least two steps")

@@ -173,10 +173,25 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
     fine_cfg : mapping, optional
         ``diagnosis.micro`` to tabulate the sub-resolution candidate
         (:func:`fine_nodes`) and, with ``areas``, the partial-contact
-        candidate (:func:`pressure_nodes`, :func:`contact_face`); None
+        candidate (:func:`pressure_nodes`, :func:`contact_face`), their ratios
+        at the shifts of :func:`ratio_shift_nodes` when first needed; None
         leaves them out.
     areas : DataFrame, optional
         The imprint areas (``contact_area.csv`` of the rubber stage).
+    areas_path, temperatures_path : str
+        The files ``areas`` and ``temperatures`` were read from, for the
+        messages of bad input.
+    progress : callable, optional
+        ``progress(message)`` once per record (the rule's log).
+
+    Raises
+    ------
+    ValueError
+        When the re-run estimate does not reproduce the estimate file (the
+        spectra, rubber or friction config changed since), or a run has no
+        experiment positions.
+    InputError
+        A temperature missing from ``temperatures``.
     """
     from roadtex.friction.rubber_fit import rubber_for_speed
     from roadtex.friction.study import estimate_column, estimate_params

@@ -3,7 +3,9 @@ title: roadtex study configuration
 description: >
   Every key of config/config.yaml. Lengths carry their unit in the key name
   (_m, _mm), frequencies in cycles per metre (_cpm), speeds in km/h (_kmh).
-  Defaults are those of the full study.
+  Defaults are those of the full study (config/config.yaml), except the measured world's
+  hidden effects (campaign.wft.effects, campaign.micro.effects: none) and its locked-wheel
+  repeats (campaign.wft.locked_repeats: 0), which a campaign config states when it wants them.
 type: object
 additionalProperties: false
 required: [seed, campaign, stereo, road, vehicle, friction, diagnosis]
@@ -23,7 +25,7 @@ properties:
       thesis_tables_dir:
         type: string
         default: ../shared/thesis/tables
-        description: "The thesis's Tables 2-9 as CSV, relative to the workflow's folder (or absolute). Read when the rule runs; where the folder is not there the scorecard's thesis_tables column stays empty (a change of these files does not re-run the rule: --forcerun claims_scorecard)."
+        description: "The thesis's Tables 2-9 as CSV, relative to the workflow's folder (or absolute). Read when the rule runs; where the folder is not there the scorecard's thesis_tables column stays empty. The files are the rule's inputs: a change of them re-runs the scorecard."
 
   campaign:
     type: object
@@ -226,8 +228,9 @@ properties:
           The micro-texture and friction campaign (thesis chapter 3; docs/campaign.md): laser
           scans, tread-block drag tests with thermal frames, hysteresis logs, imprints and the
           thermal calibration, written under micro/ by the micro_* generation parts
-          (roadtex/site/instruments/micro_campaign.py). A key left out takes the instrument
-          module's default, which is the default given here.
+          (roadtex/site/instruments/micro_campaign.py). A key left out takes the default given
+          here (the instrument module's own, except enabled: without a micro block a campaign
+          config called from Python has no bench).
         additionalProperties: false
         properties:
           enabled: {type: boolean, default: true, description: "Generate the micro campaign (its parts and manifest entries); false leaves the bench out."}
@@ -619,7 +622,7 @@ properties:
         additionalProperties: false
         properties:
           road_resolution_mm: {type: number, exclusiveMinimum: 0, default: 1, description: Road resolution of the baseline simulation (one of road.resolutions_mm or the native step).}
-          tyre_resolution: {enum: [half, standard, double], default: standard, description: Tyre of the baseline and every sensitivity run.}
+          tyre_resolution: {enum: [half, standard, double], default: standard, description: "Tyre of the baseline and every sensitivity run. The baseline is the study's own trailer run at that tyre, so it must be among vehicle.study's trailer runs (the default study simulates the trailer with the standard tyre only; another is refused with a message)."}
           training_repeats: {type: integer, minimum: 1, default: 2, description: "Repeats numbered up to this fit the candidates; the others (at least two) are held out."}
           channels:
             type: array
@@ -729,7 +732,7 @@ properties:
             minItems: 2
             maxItems: 2
             default: [-3.0, 3.0]
-            description: "Shifts of the master curve the estimate is tabulated at (decades of frequency; must bracket 0). Candidates that ask for more are clamped to it."
+            description: "Shifts of the master curve the estimate is tabulated at (decades of frequency; must bracket 0). A candidate that asks for more on a case is not evaluated (its verdict says so: widen the range)."
           shift_step_decades: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Step of the shift table (log-linear interpolation between steps)."}
           ratio_shift_step_decades: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Step of the shifts the sub-resolution and pressure candidates' ratios to the estimate are computed at (a multiple of shift_step_decades; log-linear between, each shift computed when a candidate first needs it). The ratio depends on the shift (the continued texture weighs differently at each reduced speed), so it sets the extended estimate's temperature sensitivity; 0.5 decades interpolates the study's ratios within 4 % (largest log error over +-3 decades; 13-15 % at 1 decade)."}
           loss_scale_range:
@@ -760,7 +763,7 @@ properties:
             minItems: 2
             maxItems: 2
             default: [-70.0, -15.0]
-            description: "Glass transitions searched by the flash-temperature candidate (tread compounds lie between about -70 and -20 C, notes/friction.md); a fit at an edge is not identified or not a tread compound and is rejected."
+            description: "Glass transitions searched by the flash-temperature candidate (tread compounds lie between about -70 and -20 C, ../shared/notes/friction.md); a fit at an edge is not identified or not a tread compound and is rejected."
           tg_step_K: {type: number, exclusiveMinimum: 0, default: 2.5, description: "Grid step of the Tg search (refined by a parabola)."}
           warmup_length_range_mm:
             type: array
