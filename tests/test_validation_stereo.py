@@ -45,3 +45,22 @@ def test_drift():
     d = drift(est, true, np.eye(4))
     assert d["drift_end_mm"] == pytest.approx(3.0)
     assert d["travelled_m"] == pytest.approx(5.0)
+
+
+def test_alignment_reports_the_yaw_of_a_turned_road(truth):
+    """A measured road turned about the vertical by a known angle: the sett-interior alignment reports the
+    same yaw (the angle a vehicle driven along x crosses the setts at, relative to the truth)."""
+    sec, g, lab = truth
+    x = np.arange(0.15, 0.45, 0.001)
+    y = np.arange(-0.08, 0.08, 0.001)
+    xx, yy = np.meshgrid(x, y, indexing="ij")
+    yaw = np.radians(0.8)
+    cx, cy = 0.3, 0.0
+    # Measured node (x, y) holds the true height at the node turned by +yaw about (cx, cy).
+    xt = cx + np.cos(yaw) * (xx - cx) - np.sin(yaw) * (yy - cy)
+    yt = cy + np.sin(yaw) * (xx - cx) + np.cos(yaw) * (yy - cy)
+    m = RoadGrid(sec.heights(xt, yt, 0.001), 0.001, 0.001, x[0], y[0])
+    metrics, _, _ = road_accuracy(m, g, lab, STONE)
+    assert metrics["alignment_yaw_deg"] == pytest.approx(0.8, abs=0.05)
+    assert metrics["alignment_rotation_deg"] == pytest.approx(0.8, abs=0.05)
+    assert metrics["stone_rms_error_mm"] < 0.05

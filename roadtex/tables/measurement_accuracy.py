@@ -7,8 +7,8 @@ import pandas as pd
 from roadtex.tables.records import read_json_records
 
 COLUMNS = ["rms_stereo_px", "focal_error_pct", "baseline_error_pct", "stone_rms_error_mm", "stone_p90_abs_error_mm",
-           "stone_rms_error_global_alignment_mm", "stone_coverage", "psd_max_deviation", "psd_max_deviation_filled_grid", "drift_end_mm", "travelled_m", "modelled_fraction",
-           "missing_fraction"]
+           "stone_rms_error_global_alignment_mm", "alignment_yaw_deg", "stone_coverage", "psd_max_deviation",
+           "psd_max_deviation_filled_grid", "drift_end_mm", "travelled_m", "modelled_fraction", "missing_fraction"]
 
 
 def read_validations(paths) -> list[dict]:

@@ -129,6 +129,7 @@ artefacts:
       rms_stereo_px: {finite: true, min: 0, max: 2}
       focal_error_pct: {finite: true, min: 0}
       baseline_error_pct: {finite: true, min: 0}
+      alignment_yaw_deg: {finite: true, min: -90, max: 90}
       stone_rms_error_mm: {finite: true, min: 0, max: 50}
       stone_coverage: {finite: true, min: 0, max: 1}
       drift_end_mm: {finite: true, min: 0}
