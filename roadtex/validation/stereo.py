@@ -218,8 +218,7 @@ def road_accuracy(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarray,
         "alignment_translation_mm": (t[:3, 3] * 1e3).tolist(),
         "alignment_rotation_deg": float(rot),
         # The rotation about the vertical: a vehicle driven straight along x over the measured road crosses
-        # its setts' joints at this angle from where it crossed the true ones (the road's own frame is the
-        # path), so a misplaced island shows here as it does in the wheel forces.
+        # its setts' joints at this angle from where it crosses the true ones (the road's frame is the path).
         "alignment_yaw_deg": float(np.degrees(np.arctan2(t[1, 0], t[0, 0]))),
         "stone_coverage": float(measured_stone.sum() / max(stone.sum(), 1)),
         "stone_edge_margin_mm": edge_margin_m * 1e3,
