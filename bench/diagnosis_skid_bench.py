@@ -86,7 +86,8 @@ def main(n_cases: int = 16, out: str = "results/tables/diagnosis_skid_benchmark.
     df.to_csv(out, index=False, float_format="%.6g")
     fr = df[df["kind"] == "ramp_friction"]
     print(f"\nsetup {setup_s:.0f} s; {len(df)} cases, {df['wall_s'].mean():.1f} s each")
-    print("| hidden | cases | hit rate | false-claim rate | mu error, median / max | skid held-out before -> after, median |")
+    print("| hidden | cases | hit rate | false-claim rate | mu error, median / max | "
+          "skid held-out before -> after, median |")
     print("| --- | --- | --- | --- | --- | --- |")
     for kind, g in df.groupby("kind", sort=False):
         hit = f"{g['hit'].mean():.2f}" if kind != "null" else "-"

@@ -502,3 +502,16 @@ def test_skid_plan_names_what_a_users_locked_repeats_lack():
     assert "numbered [0, 1, 2, 3, 4, 5]" in skid_plan_problem([0, 1, 2, 3, 4, 5], [5.0] * 6, 4, 5.0)
     why = skid_plan_problem([1, 2, 3, 4], [5.0, 5.0, 10.0, 5.0], 2, 5.0)
     assert "locked-wheel runs at [10.0] km/h" in why and "trailer_speed_kmh = 5 km/h" in why
+
+
+def test_read_skid_names_a_missing_baseline_and_a_bad_run_file(tmp_path):
+    from roadtex.diagnosis.macro import read_skid
+
+    assert read_skid([], []) is None
+    skid = tmp_path / "skid"
+    with pytest.raises(InputError, match=r"skid.*baseline.*\['mu-ramp_plate', 'tyre-k'\]"):
+        read_skid([skid / "tyre-k" / "series.parquet", skid / "mu-ramp_plate" / "run.json"], [])
+    (skid / "baseline").mkdir(parents=True)
+    (skid / "baseline" / "run.json").write_text("{not json")
+    with pytest.raises(InputError, match=r"baseline.*run\.json"):
+        read_skid([skid / "baseline" / "run.json"], [])

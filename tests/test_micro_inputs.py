@@ -149,7 +149,7 @@ def test_ratio_table_is_the_extended_estimate_at_every_computed_shift(window_cas
     """The continued estimate at a shifted master curve is the estimate of the continued spectra at that
     shift (not the unshifted ratio times the shifted estimate), computed only where a prediction asks."""
     from roadtex.diagnosis.micro import estimate_function
-    from roadtex.diagnosis.micro_records import _ratio_table, ratio_shift_nodes
+    from roadtex.diagnosis.micro_records import ratio_shift_nodes, ratio_table
 
     spectra, cond, params, rubber, nodes, table = window_case
     shifts = ratio_shift_nodes({"ratio_shift_step_decades": 0.5}, nodes)
@@ -158,7 +158,7 @@ def test_ratio_table_is_the_extended_estimate_at_every_computed_shift(window_cas
     tail = PsdExtension(1e-5, 4 * spectra.dx_m, 0.5)
     changed = [estimate_function(spectra, cond, params, rubber,
                                  extension=dataclasses.replace(tail, lambda_min_m=10.0 ** lg)) for lg in lgs]
-    ratio = _ratio_table(table, lgs, shifts, changed)
+    ratio = ratio_table(table, changed, lgs, shifts)
     assert ratio.evaluated == 0  # nothing away from the study's shift until asked
     np.testing.assert_allclose(table(0.0) * ratio(lgs[0]), changed[0](0.0), rtol=1e-12)
     assert ratio.evaluated == 0

@@ -65,12 +65,13 @@ from roadtex.diagnosis.engine import (Candidate, Case, Crosstalk, Fixed, Gain, L
                                       _correlation_inflation, diagnose)
 from roadtex.diagnosis.signatures import parabola_vertex
 from roadtex.diagnosis.vehicle_cases import vehicle_case
+from roadtex.errors import InputError
 from roadtex.vehicle.extension import ENVELOPING_PARAMETER
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["SKID_CHANNEL", "skid_plan_problem", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
-           "macro_candidates", "macro_cases", "read_skid", "run_macro_diagnosis", "sensitivity_runs", "skid_runs",
-           "with_skid_mu"]
+__all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
+           "macro_candidates", "macro_cases", "read_skid", "run_macro_diagnosis", "sensitivity_runs",
+           "skid_plan_problem", "skid_runs", "with_skid_mu"]
 
 CHANNELS = ("fx_N", "fy_N", "fz_N", "mx_N_m", "my_N_m", "mz_N_m")
 #: The locked-wheel runs' channel: the measured wheel's sliding friction ``-Fx / Fz``.
@@ -192,14 +193,24 @@ def with_skid_mu(series: pd.DataFrame, wheel: str) -> pd.DataFrame:
 def read_skid(run_paths, measured_paths) -> dict | None:
     """The ``skid`` argument of :func:`run_macro_diagnosis` from artefact files: the model's locked runs
     (folders named ``baseline`` and for their sensitivity run, files ``series.parquet``, ``run.json``)
-    and the measured locked repeats; None without model runs (no skid channel)."""
+    and the measured locked repeats; None without model runs (no skid channel).
+
+    Raises
+    ------
+    InputError
+        No folder named ``baseline`` among the model's runs, or a run's file
+        (:func:`~roadtex.tables.vehicle_tables.load_run`) that is not a run.
+    """
     from roadtex.tables.vehicle_tables import load_run, run_folders
 
-    runs = {s.parent.name: load_run(s, m) for s, m in run_folders(run_paths)}
-    if not runs:
+    folders = run_folders(run_paths)
+    if not folders:
         return None
-    if "baseline" not in runs:
-        raise ValueError(f"the skid channel's model runs hold no run named baseline: {sorted(runs)}")
+    names = sorted(s.parent.name for s, _ in folders)
+    if "baseline" not in names:
+        raise InputError(folders[0][0].parent.parent, "baseline",
+                         f"a folder of the model's locked-wheel baseline run beside its sensitivity runs {names}")
+    runs = {s.parent.name: load_run(s, m) for s, m in folders}
     return {"measured": [load_run(s, m) for s, m in run_folders(measured_paths)], "baseline": runs.pop("baseline"),
             "sensitivities": {n: r[0] for n, r in runs.items()}}
 
@@ -877,7 +888,6 @@ REPORT_KEYS = ("channels", "extension", "sensor_gains", "sensor_crosstalk", "tra
 
 def read_report(path) -> dict:
     """A macro diagnosis report (``results/diagnosis/macro.json``), its top-level keys checked."""
-    from roadtex.errors import InputError
     from roadtex.tables.records import read_json_records
 
     report = read_json_records([path], REPORT_KEYS, "macro diagnosis report")[0]

@@ -117,10 +117,7 @@ class ShiftTable:
     def __call__(self, delta) -> np.ndarray:
         """The estimate at a shift per position (linear in ``log mu`` between nodes; clamped to the table)."""
         n_x = self.mu.shape[1]
-        d = np.broadcast_to(np.asarray(delta, dtype=np.float64), (n_x,))
-        d = np.clip(d, self.delta[0], self.delta[-1])
-        k = np.clip(np.searchsorted(self.delta, d, side="right") - 1, 0, self.delta.size - 2)
-        w = (d - self.delta[k]) / (self.delta[k + 1] - self.delta[k])
+        k, w = _bracket(self.delta, np.broadcast_to(np.asarray(delta, dtype=np.float64), (n_x,)))
         cols = np.arange(n_x)
         # log-linear where both ends are positive (mu changes by decades over a decade of shift), else linear.
         return _log_blend(self.mu[k, cols], self.mu[k + 1, cols], w)
@@ -198,10 +195,7 @@ class RatioTable:
 
     def _node(self, k: int, d: np.ndarray) -> np.ndarray:
         """The ratio at node ``k`` at the shifts ``d`` (one per position)."""
-        s = self.shifts
-        d = np.clip(d, s[0], s[-1])
-        j = np.clip(np.searchsorted(s, d, side="right") - 1, 0, s.size - 2)
-        u = (d - s[j]) / (s[j + 1] - s[j])
+        j, u = _bracket(self.shifts, d)
         lo, hi = np.empty(d.size), np.empty(d.size)
         for jj in np.unique(j):
             at = j == jj
@@ -217,13 +211,18 @@ class RatioTable:
         d = np.broadcast_to(np.asarray(delta, dtype=np.float64), (n_x,))
         if self.row is None or not np.any(np.abs(d) > 1e-12):
             return self.zero(value)
-        nodes = self.zero.delta
-        v = float(np.clip(value, nodes[0], nodes[-1]))
-        k = int(np.clip(np.searchsorted(nodes, v, side="right") - 1, 0, nodes.size - 2))
-        w = (v - nodes[k]) / (nodes[k + 1] - nodes[k])
+        ks, ws = _bracket(self.zero.delta, np.array([float(value)]))
+        k, w = int(ks[0]), float(ws[0])
         a = self._node(k, d)
         b = self._node(k + 1, d) if w > 0 else a
         return _log_blend(a, b, np.full(n_x, w))
+
+
+def _bracket(nodes: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each value (clamped to the nodes) the lower node's index and the weight of the upper one."""
+    v = np.clip(values, nodes[0], nodes[-1])
+    k = np.clip(np.searchsorted(nodes, v, side="right") - 1, 0, nodes.size - 2)
+    return k, (v - nodes[k]) / (nodes[k + 1] - nodes[k])
 
 
 def _log_blend(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:

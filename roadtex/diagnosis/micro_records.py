@@ -24,7 +24,7 @@ from roadtex.friction.psd_extension import TAILS, PsdExtension
 from roadtex.friction.tilted_face import TiltedFace
 
 __all__ = ["contact_face", "fine_extension", "fine_extensions", "fine_nodes", "micro_records", "pressure_nodes",
-           "ratio_shift_nodes", "shift_nodes"]
+           "ratio_shift_nodes", "ratio_table", "shift_nodes"]
 
 #: The unshifted row must match the estimate file to this relative tolerance (same code, same inputs).
 _REPRODUCE_RTOL = 1e-6
@@ -132,17 +132,21 @@ def contact_face(areas: pd.DataFrame, block_length_m: float, block_width_m: floa
                          f"{block_width_m * 1e3:g} mm face: {err}") from err
 
 
-def _ratio(changed: np.ndarray, base: np.ndarray) -> np.ndarray:
-    """The changed estimate over the estimate; a flat window (no estimate) stays 1."""
-    base = np.where(base > 0, base, np.nan)
-    return np.where(np.isfinite(base), changed / base, 1.0)
+def ratio_table(base, changed, nodes, shifts) -> RatioTable:
+    """The estimate changed to each node over the estimate, at shift 0 and, when first needed, at ``shifts``.
 
+    ``base(shift)`` and ``changed[k](shift)`` give mu along x at a shift of
+    the master curve (a :class:`~roadtex.diagnosis.micro.ShiftTable`, an
+    :func:`~roadtex.diagnosis.micro.estimate_function`, or a model's friction);
+    a flat window (no estimate) keeps the ratio 1.
+    """
+    def ratio(k: int, shift: float) -> np.ndarray:
+        b = np.asarray(base(shift), dtype=np.float64)
+        b = np.where(b > 0, b, np.nan)
+        return np.where(np.isfinite(b), np.asarray(changed[k](shift), dtype=np.float64) / b, 1.0)
 
-def _ratio_table(table: ShiftTable, nodes: np.ndarray, shifts: np.ndarray, changed) -> RatioTable:
-    """The estimate changed to each node (``changed[k](shift) -> mu along x``) over the estimate, at shift 0
-    and, when first needed, at ``shifts``."""
-    zero = ShiftTable(nodes, np.vstack([_ratio(f(0.0), table(0.0)) for f in changed]))
-    return RatioTable(zero, shifts, lambda k, j: _ratio(changed[k](float(shifts[j])), table(float(shifts[j]))))
+    zero = ShiftTable(nodes, np.vstack([ratio(k, 0.0) for k in range(len(changed))]))
+    return RatioTable(zero, shifts, lambda k, j: ratio(k, float(shifts[j])))
 
 
 def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temperatures: pd.DataFrame,
@@ -232,11 +236,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         fine = None
         if fine_cfg is not None:
             if surface not in tails:
-                tails[surface] = {float(lg): e for lg, e in zip(fine_nodes(fine_cfg), fine_extensions(
-                    fine_cfg, sp.dx_m, sp.q_radpm, sp.C_m4))}
-            lgs = fine_nodes(fine_cfg)
-            fine = _ratio_table(table, lgs, ratio_shifts, [estimate_function(
-                sp, cond, params, rubber, extension=tails[surface][float(lg)]) for lg in lgs])
+                tails[surface] = fine_extensions(fine_cfg, sp.dx_m, sp.q_radpm, sp.C_m4)
+            fine = ratio_table(table, [estimate_function(sp, cond, params, rubber, extension=e)
+                                       for e in tails[surface]], fine_nodes(fine_cfg), ratio_shifts)
         pressure = None
         if surface not in faces and fine_cfg is not None and areas is not None:
             try:
@@ -250,8 +252,9 @@ def micro_records(estimates: Mapping, spectra: Mapping, positions: Mapping, temp
         face = faces.get(surface)
         if face is not None:
             lgs = pressure_nodes(fine_cfg)
-            pressure = _ratio_table(table, lgs, ratio_shifts, [estimate_function(
-                sp, {**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** float(lg)}, params, rubber) for lg in lgs])
+            at_pressure = [{**cond, "sigma0_Pa": cond["sigma0_Pa"] * 10.0 ** float(lg)} for lg in lgs]
+            pressure = ratio_table(table, [estimate_function(sp, c, params, rubber) for c in at_pressure], lgs,
+                                   ratio_shifts)
         records.append(MicroRecord(surface, float(d), float(v), x, measured, table, float(cond["temperature_C"]),
                                    T_before, T_after, fine, pressure, face, float(cond["fz_N"]),
                                    cop_share(cond.get("cop_offset_mm"), sp.params["block_length_m"])))

@@ -27,8 +27,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from roadtex.diagnosis.micro import MicroRecord, RatioTable, ShiftTable, cop_share
-from roadtex.diagnosis.micro_records import fine_extensions, fine_nodes, pressure_nodes, ratio_shift_nodes
+from roadtex.diagnosis.micro import MicroRecord, ShiftTable, cop_share
+from roadtex.diagnosis.micro_records import (fine_extensions, fine_nodes, pressure_nodes, ratio_shift_nodes,
+                                             ratio_table)
 from roadtex.friction.psd_extension import PsdExtension
 from roadtex.friction.experiment import DragLog, position_grid, run_summary, surface_experiment
 from roadtex.friction.force_table import TableOrigin
@@ -47,7 +48,8 @@ _TABLE_COLD_K = 30.0
 TRIAL_DIAGNOSIS = {
     "training_speeds_m_min": None, "start_region_mm": 40, "shift_range_decades": [-3.0, 3.0],
     "shift_step_decades": 0.25, "ratio_shift_step_decades": 0.5, "loss_scale_range": [0.05, 20.0],
-    "master_shift_range_decades": [0.0, 0.0], "loss_slope_range": [-1.0, 1.0], "loss_slope_step": 0.05, "tg_range_C": [-70.0, -15.0], "tg_step_K": 2.5,
+    "master_shift_range_decades": [0.0, 0.0], "loss_slope_range": [-1.0, 1.0], "loss_slope_step": 0.05,
+    "tg_range_C": [-70.0, -15.0], "tg_step_K": 2.5,
     "warmup_length_range_mm": [2.0, 200.0],
     "adhesion": {"peak_range_log10_m_s": [-5.0, -1.0], "peak_step_decades": 0.25, "width_decades": 1.5,
                  "max_mu": 2.0},
@@ -59,16 +61,9 @@ TRIAL_DIAGNOSIS = {
 }
 
 
-def _ratio_table(base, changed, nodes, shifts, x, lv) -> RatioTable:
-    """The model's friction with each change (``changed[k]``, loaded contacts) over its friction ``base``
-    along ``x`` at the reduced speed ``lv`` plus the shift (a flat window stays 1)."""
-
-    def ratio(k, shift):
-        b = base.mu(x, lv + shift)
-        return np.where(b > 0, changed[k].mu(x, lv + shift) / np.where(b > 0, b, 1.0), 1.0)
-
-    zero = ShiftTable(nodes, np.vstack([ratio(k, 0.0) for k in range(len(changed))]))
-    return RatioTable(zero, shifts, lambda k, j: ratio(k, float(shifts[j])))
+def _at_shifts(loaded, x, lv):
+    """``shift -> mu along x`` of a loaded contact at the reduced speed ``lv`` plus the shift."""
+    return lambda shift: loaded.mu(x, lv + shift)
 
 
 @dataclasses.dataclass
@@ -196,12 +191,13 @@ class MicroTrial:
                 table = ShiftTable(deltas, np.vstack([model_load.mu(x, lv + dd) for dd in deltas]))
                 fine = None
                 if fine_loads:
-                    fine = _ratio_table(fine_base, fine_loads, fine_nodes(fine_cfg),
-                                        ratio_shift_nodes(fine_cfg, deltas), x, lv)
+                    fine = ratio_table(_at_shifts(fine_base, x, lv), [_at_shifts(f, x, lv) for f in fine_loads],
+                                       fine_nodes(fine_cfg), ratio_shift_nodes(fine_cfg, deltas))
                 pressure = None
                 if pressure_loads is not None:
-                    pressure = _ratio_table(model_load, pressure_loads, pressure_nodes(contact_cfg),
-                                            ratio_shift_nodes(contact_cfg, deltas), x, lv)
+                    pressure = ratio_table(_at_shifts(model_load, x, lv),
+                                           [_at_shifts(p, x, lv) for p in pressure_loads],
+                                           pressure_nodes(contact_cfg), ratio_shift_nodes(contact_cfg, deltas))
                 at_v = summary[np.isclose(summary["speed_m_min"], v)]
                 fz = float(at_v["fz_mean_N"].mean())
                 records.append(MicroRecord(self.line.surface, d * 1e3, float(v), x, measured, table, T_after,

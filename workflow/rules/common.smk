@@ -254,14 +254,13 @@ TYRE_RESOLUTIONS = ["half", "standard", "double"]
 if GENERATED:
     from roadtex.site.instruments import trailer_runs as _trailer_runs
 
-    _WFT, _BRAKE, _WFT_META = {}, {}, {}
+    _WFT, _WFT_META = {}, {}
     for _b in _trailer_runs.BRAKES:
         for _k in _trailer_runs.repeats(SITE_CONFIG, _b):
             _entry = _trailer_runs.manifest_entry(SITE_CONFIG, _k, _b)
             _WFT[_entry["id"]] = (
                 f"{CAMPAIGN_DIR}/{_trailer_runs.log_file(SITE_CONFIG, _k, _b)}"
             )
-            _BRAKE[_entry["id"]] = _b
             _WFT_META[_entry["id"]] = _entry["metadata"]
 else:
     _runs = [
@@ -272,8 +271,8 @@ else:
         if m.metadata["vehicle"] == "trailer"
     ]
     _WFT = {m.id: str(m.path) for m in _runs}
-    _BRAKE = {m.id: m.metadata.get("brake", "free") for m in _runs}
     _WFT_META = {m.id: m.metadata for m in _runs}
+_BRAKE = {m: md.get("brake", "free") for m, md in _WFT_META.items()}
 # Free-rolling runs are the thesis's (Table 4, the diagnosis's channels); locked-wheel runs
 # only feed the diagnosis's skid channel.
 WFT_RUNS = sorted(m for m in _WFT if _BRAKE[m] == "free") if TRAILER_SECTION else []
