@@ -242,6 +242,9 @@ diagnosis:
     profile_terms: 8
     profile_probe_mm: 1.0
     profile_max_amplitude_mm: 20.0
+    cross_slope_surfaces: [ramp_plate]
+    cross_slope_channel: mx_N_m
+    cross_slope_probes_mm_per_m: [-60, -40, -20, -10, 10, 20, 40, 60]
     runout_orders: [1, 2]
     runout_probe_mm: 0.5
     runout_max_mm: 3.0

@@ -50,7 +50,7 @@ vehicle:
 friction:
   resolutions_mm: [0.24]
 # The diagnosis in miniature: two channels, one half-sine term per ramp, no enveloping, axle-mode or
-# run-out candidate (5 sensitivity jobs; tests/test_diagnosis_trailer_effects.py runs those in-process).
+# run-out candidate (nor a cross slope: its channel, mx_N_m, is not diagnosed) (5 sensitivity jobs; tests/test_diagnosis_trailer_effects.py runs those in-process).
 diagnosis:
   macro: {channels: [fz_N, fy_N], profile_terms: 1, enveloping_probe_factor: null, axle_mode_frequencies_Hz: [],
           runout_orders: []}

@@ -5,21 +5,35 @@ import json
 import yaml
 
 from roadtex.logs import log_to
+from roadtex.surface.grid import load_npz
 from roadtex.tables.markdown import write_table
-from roadtex.validation.diagnosis import score_diagnosis
+from roadtex.validation.diagnosis import cross_slope_differences, score_diagnosis
+from roadtex.vehicle.tyre import TyreParams
 
 TITLE = "Diagnosis against the measured world's hidden effects (generated campaign only)"
 NOTE = ("One row per hidden effect of truth/effects.yaml (found, missed, not observable, not diagnosed, "
         "no candidate) and per named cause with nothing hidden behind it (false claim; re-fit: the baseline's mis-calibration; "
         "inherent: a difference the virtual world always has). true_value and found_value are the effect's "
         "main parameter as configured and as fitted (ramp profile: the fitted rms also holds the ramp model's "
-        "own error). The diagnosis itself never reads truth.")
+        "own error; ramp cross slope: the rms over the ramps of the lean the road's modelled ramps lack against "
+        "the true ones, measured from the truth, plus any configured lean). The diagnosis itself never reads truth.")
 
 with log_to(snakemake.log[0]) as log:
-    effects = yaml.safe_load(open(snakemake.input.effects))
-    reports = {k: (json.load(open(snakemake.input[k])) if snakemake.input.get(k) else None)
-               for k in ("macro", "micro")}
-    table = score_diagnosis(effects, reports)
+    inp = snakemake.input
+    effects = yaml.safe_load(open(inp.effects))
+    reports = {k: (json.load(open(inp[k])) if inp.get(k) else None) for k in ("macro", "micro")}
+    road = None
+    if reports["macro"] and reports["macro"].get("cross_slope_channel"):
+        meta = json.load(open(inp.baseline_meta))
+        tilt = (meta.get("levelling") or {}).get("slope_y", 0.0)
+        # Over the tread's width: what the tyre stands on.
+        p = snakemake.params
+        half = 0.5 * TyreParams.from_config({**p.tyre, "resolution": p.tyre_resolution}).tread_width_m
+        road = {"ramp_cross_slope": cross_slope_differences(load_npz(inp.truth_surface), load_npz(inp.road_grid),
+                                                            meta["segments"], p.cross_slope_surfaces,
+                                                            meta["track_y_m"], half, model_tilt_y=tilt)}
+        log.info("the road's modelled ramps lack a cross slope of %s mm/m", road["ramp_cross_slope"])
+    table = score_diagnosis(effects, reports, road)
     for _, r in table.iterrows():
         log.info("%s %s %s: %s", r["stage"], r["effect"] or "", r["candidate"] or "", r["verdict"])
     write_table(table, snakemake.output.csv, snakemake.output.md, TITLE, NOTE)

@@ -515,3 +515,129 @@ def test_read_skid_names_a_missing_baseline_and_a_bad_run_file(tmp_path):
     (skid / "baseline" / "run.json").write_text("{not json")
     with pytest.raises(InputError, match=r"baseline.*run\.json"):
         read_skid([skid / "baseline" / "run.json"], [])
+
+
+# ----------------------------------------------------------------------------- cross slope
+
+XS_CFG = {**CFG, "channels": ["fz_N", "fy_N", "mx_N_m"], "cross_slope_surfaces": ["ramp_plate"],
+          "cross_slope_channel": "mx_N_m", "cross_slope_probes_mm_per_m": [-40, -20, -10, 10, 20, 40]}
+
+
+def test_a_cross_slope_turns_the_road_about_the_track_and_validates():
+    from roadtex.vehicle.extension import cross_slope_field
+    grid = RoadGrid(np.zeros((2401, 41)), 1e-3, 0.01, 0.0, -0.2)
+    ext = ModelExtension.from_dict({"segment_cross_slope": {"on_ramp": [0.01, 0.03]}})
+    z = ext.grid(grid, SEGMENTS, pivot_y_m=0.05).z
+    y = grid.y
+    # The height under the track is kept; across it the slope is linear from the start's to the end's.
+    assert np.abs(z[:, np.argmin(abs(y - 0.05))]).max() < 1e-15
+    for i, u in ((300, 0.0), (500, 0.5), (699, 0.9975)):
+        slope = np.polyfit(y, z[i], 1)[0]
+        assert math.isclose(slope, 0.01 + u * 0.02, rel_tol=1e-9), (i, slope)
+    assert np.all(z[:300] == 0) and np.all(z[700:] == 0)
+    np.testing.assert_array_equal(z, cross_slope_field(grid.x, y, 0.3, 0.7, [0.01, 0.03], 0.05))
+    with pytest.raises(ValueError, match="give pivot_y_m"):
+        ext.grid(grid, SEGMENTS)
+    for bad in ({"on_ramp": [0.3, 0.0]}, {"on_ramp": [0.01]}, {"on_ramp": "steep"}):
+        with pytest.raises(ValueError, match="segment_cross_slope.on_ramp"):
+            ModelExtension.from_dict({"segment_cross_slope": bad})
+    with pytest.raises(ValueError, match="no segment 'ramp'"):
+        ModelExtension.from_dict({"segment_cross_slope": {"ramp": [0.01, 0.01]}}).grid(grid, SEGMENTS, 0.0)
+
+
+def test_cross_slope_runs_follow_the_config_and_need_their_channel():
+    runs = sensitivity_runs(XS_CFG, SEGMENTS)
+    xs = sorted(n for n in runs if n.startswith("xs-"))
+    assert xs == sorted(f"xs-{s}-{p}" for s in ("on_ramp", "off_ramp") for p in ("m40", "m20", "m10", "p10", "p20", "p40"))
+    assert runs["xs-off_ramp-m20"] == {"segment_cross_slope": {"off_ramp": [-0.02, -0.02]}}
+    # Without its channel diagnosed the candidate has nothing to be fitted on: no runs, no candidate.
+    off = {**XS_CFG, "channels": ["fz_N", "fy_N"]}
+    assert not any(n.startswith("xs-") for n in sensitivity_runs(off, SEGMENTS))
+    assert "segment_cross_slope[ramp_plate]" not in [c.name for c in macro_candidates(off, SEGMENTS)[0]]
+    with pytest.raises(ValueError, match="both signs"):
+        sensitivity_runs({**XS_CFG, "cross_slope_probes_mm_per_m": [10, 20]}, SEGMENTS)
+    with pytest.raises(ValueError, match="cross_slope_surfaces: 'ice'"):
+        sensitivity_runs({**XS_CFG, "cross_slope_surfaces": ["ice"]}, SEGMENTS)
+
+
+def _saturating(t):
+    """A response that saturates with the slope and more one way than the other (as the wheel's Mx does)."""
+    return 30.0 * np.tanh(t / 25.0) * (1.0 + 0.2 * np.sign(t))
+
+
+def _slope_cases(t_true: dict, noise=2.0, seed=0, probes=(-40, -20, -10, 10, 20, 40)):
+    from roadtex.diagnosis.engine import Case
+    from roadtex.diagnosis.macro import cross_slope_run
+
+    rng = np.random.default_rng(seed)
+    x = np.arange(0.0, 2.4, 1e-3)
+    shapes = {"on_ramp": np.exp(-0.5 * ((x - 0.55) / 0.08) ** 2) * np.sin(2 * np.pi * x / 0.3),
+              "off_ramp": np.exp(-0.5 * ((x - 1.9) / 0.08) ** 2) * np.cos(2 * np.pi * x / 0.25)}
+    p = 50 + 20 * np.sin(2 * np.pi * x / 0.7)
+    sens = {cross_slope_run(s, v): _saturating(v) * shape for s, shape in shapes.items() for v in probes}
+    cases = []
+    for k in range(4):
+        m = p + sum(_saturating(t_true[s]) * shapes[s] for s in shapes) + noise * rng.standard_normal(x.size)
+        cases.append(Case(f"r{k}", k < 2, 1e-3, m, p, meta={"sensitivities": sens}))
+    return cases
+
+
+def test_the_cross_slope_fit_follows_a_saturating_response_and_rejects_the_grid_ends():
+    from roadtex.diagnosis.macro import SegmentCrossSlope
+    cand = SegmentCrossSlope("ramp_plate", ["on_ramp", "off_ramp"], [-40, -20, -10, 10, 20, 40])
+    truth = {"on_ramp": 14.0, "off_ramp": -27.0}
+    cases = _slope_cases(truth)
+    p = cand.fit(cases[:2])
+    # Between grid nodes the response is interpolated: the slope comes back within a few per cent,
+    # where a fit linear in the first probe would take the saturation for a smaller slope.
+    for s, t in truth.items():
+        assert abs(p[f"xs-{s}"] - t) < 0.05 * abs(t), (s, p)
+        assert 0 < p[f"xs-{s}_se"] < 0.05 * abs(t)
+    assert cand.check(cases, p) is None
+    pred = cand.apply(cases[2], p)
+    assert np.sqrt(np.mean((cases[2].measured - pred) ** 2)) < 2.5
+    # A slope beyond the grid is at its end: the response beyond is unknown.
+    steep = _slope_cases({"on_ramp": 70.0, "off_ramp": 0.0})
+    q = cand.fit(steep[:2])
+    assert q["xs-on_ramp"] == 40.0 and "end of the probed range" in cand.check(steep, q)
+    assert {"xs-on_ramp": -40.0, "xs-off_ramp": 0.0} in cand.reach(steep, q)
+    with pytest.raises(ValueError, match="both signs"):
+        SegmentCrossSlope("ramp_plate", ["on_ramp"], [10, 20])
+
+
+def test_the_cross_slope_is_fitted_on_its_channel_judged_on_the_later_ones_and_extends_the_model():
+    from roadtex.diagnosis.macro import _physical, extended_model
+    rep = {"channels": {}}
+    verdict = {"name": "segment_cross_slope[ramp_plate]", "round": 0, "mean_gain_pct": 5.0,
+               "params": {"xs-on_ramp": 12.0, "xs-on_ramp_se": 1.0, "xs-off_ramp": -18.0, "xs-off_ramp_se": 2.0}}
+    phys = _physical(verdict, XS_CFG, {}, SEGMENTS)
+    assert phys["slopes_mm_per_m"] == {"on_ramp": 12.0, "off_ramp": -18.0}
+    assert phys["mean_slope_mm_per_m"] == pytest.approx(-3.0)
+    assert phys["rms_mm_per_m"] == pytest.approx(math.sqrt((144 + 324) / 2))
+    for ch in ("fz_N", "mx_N_m", "fy_N"):
+        rep["channels"][ch] = {"accepted": [{**verdict, "physical": phys}]} if ch != "fz_N" else {"accepted": []}
+    ext, gains, leaks = extended_model(rep["channels"], XS_CFG)
+    assert ext["segment_cross_slope"] == {"on_ramp": pytest.approx([0.012, 0.012]), "off_ramp": pytest.approx([-0.018, -0.018])}
+    assert rep["channels"]["mx_N_m"]["accepted"][0]["used_in_extension"]
+    assert not rep["channels"]["fy_N"]["accepted"][0]["used_in_extension"]
+    ModelExtension.from_dict(ext)
+
+
+def test_a_leak_that_follows_its_source_on_one_segment_only_is_not_a_transducer_leak():
+    from roadtex.diagnosis.engine import Case, Crosstalk
+    rng = np.random.default_rng(4)
+    x = np.arange(0.0, 2.4, 1e-3)
+    labels = np.where((x > 0.7) & (x < 1.7), "block", "floor")
+    src = 200 + 150 * np.sin(2 * np.pi * x / 0.2)
+    p = 10 * np.sin(2 * np.pi * x / 0.9)
+    cand = Crosstalk("fx_N")
+    for k_block, k_floor, ok in ((0.02, 0.02, True), (0.02, 0.0, False)):
+        cases = [Case(f"r{i}", True, 1e-3, p + np.where(labels == "block", k_block, k_floor) * src
+                      + 0.2 * rng.standard_normal(x.size), p, labels=labels, meta={"cross": {"fx_N": src}})
+                 for i in range(2)]
+        params = cand.fit(cases)
+        assert set(params) >= {"coefficient[block]", "coefficient[floor]"}
+        reason = cand.check(cases, params)
+        assert (reason is None) == ok, reason
+        if not ok:
+            assert "differs between segments" in reason

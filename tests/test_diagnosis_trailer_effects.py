@@ -47,6 +47,16 @@ def fast_site():
     return trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=grid)
 
 
+@pytest.fixture(scope="module")
+def roll_site():
+    """The test block with the overturning moment diagnosed and the cross-slope candidate on (its probe grid
+    the study's): the trials' default channels (Fz, Fy) cannot fit a lean across."""
+    full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
+                         yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
+    return trial_site(copy.deepcopy(full["campaign"]), full["vehicle"], full["diagnosis"], seed=424242,
+                      macro={"channels": ["fz_N", "fy_N", "mx_N_m"], "cross_slope_surfaces": ["ramp_plate"]})
+
+
 def _measured(site, effects, tmp_path):
     return site.measured(effects, tmp_path)
 
@@ -231,3 +241,28 @@ def test_locked_wheel_runs_of_the_null_world_claim_nothing(site, tmp_path):
     skid = rep["channels"]["skid_mu"]
     assert skid["accepted"] == [], [(v["name"], v["mean_gain_pct"], v["gain_se_pct"]) for v in skid["accepted"]]
     assert {v["name"] for v in skid["rounds"]} == {"baseline_refit", "surface_friction[ramp_plate]"}
+
+
+def test_the_null_world_claims_no_lean_across(roll_site, tmp_path):
+    rep = _diagnose(roll_site, _measured(roll_site, [], tmp_path))
+    assert rep["cross_slope_channel"] == "mx_N_m"
+    for ch, res in rep["channels"].items():
+        assert res["accepted"] == [], (ch, [(v["name"], v["mean_gain_pct"]) for v in res["accepted"]])
+
+
+def test_a_ramp_leaning_across_is_found_on_the_overturning_moment_with_its_slope(roll_site, tmp_path):
+    """A hand-built ramp leaning 0.3-1.1 degrees either way (a shim under one side). The runs of the test
+    block end on the off-ramp, so only the on-ramp's slope is fitted; it is named first on Mx, judged as
+    fitted on Fy, and the extended model carries it."""
+    rng = np.random.default_rng(11)
+    slope = float(rng.uniform(5.0, 20.0) * rng.choice([-1.0, 1.0]))
+    rep = _diagnose(roll_site, _measured(roll_site, [{"name": "ramp_cross_slope", "slope_mm_per_m": slope}], tmp_path))
+    mx = rep["channels"]["mx_N_m"]
+    first = mx["accepted"][0]
+    assert first["name"] == "segment_cross_slope[ramp_plate]", [v["name"] for v in mx["accepted"]]
+    found = first["physical"]["slopes_mm_per_m"]["on_ramp"]
+    assert abs(found - slope) < 0.25 * abs(slope), (found, slope)
+    assert mx["error_after_pct"] < mx["error_before_pct"]
+    assert first["region_error_after_pct"] < first["region_error_before_pct"]
+    assert rep["extension"]["segment_cross_slope"]["on_ramp"] == pytest.approx([found * 1e-3] * 2)
+    assert all(not v["name"].startswith("segment_cross_slope") for v in rep["channels"]["fz_N"]["accepted"])

@@ -1,5 +1,7 @@
 """Scoring the diagnosis against hidden effects (validation only)."""
 
+import pytest
+
 from roadtex.validation.diagnosis import score_diagnosis
 
 EFFECTS = {"macro": [{"name": "ramp_unevenness", "rms_mm": 1.5}, {"name": "ramp_friction", "mu": 0.5}],
@@ -70,3 +72,36 @@ def test_a_tilt_with_its_sign_from_the_centre_of_pressure_is_scored_signed():
     row = score_diagnosis(effects, {"micro": micro}).iloc[0]
     assert row.verdict == "found" and row.true_value == -3.8 and row.found_value == -4.1
     assert "centre of pressure" in row.note
+
+
+def test_the_roads_own_lean_across_is_measured_from_the_truth_and_scored_as_a_cross_slope():
+    import math
+
+    import numpy as np
+
+    from roadtex.surface.grid import RoadGrid
+    from roadtex.validation.diagnosis import cross_slope_differences
+
+    segs = [{"name": "floor", "surface": "floor", "x_start_m": 0.0, "x_end_m": 0.3},
+            {"name": "on_ramp", "surface": "ramp_plate", "x_start_m": 0.3, "x_end_m": 0.7},
+            {"name": "off_ramp", "surface": "ramp_plate", "x_start_m": 0.7, "x_end_m": 1.0}]
+    x, y = np.arange(0.0, 1.0, 1e-3), np.arange(-0.2, 0.2001, 1e-3)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    truth = RoadGrid(0.05 * X, 1e-3, 1e-3, 0.0, -0.2)
+    # The model leans 20 mm/m on the on-ramp, -10 on the off-ramp, each row at its own level; the run
+    # levelled it by removing 2 mm/m across.
+    lean = np.where(X < 0.7, 0.02, -0.01) * (Y - 0.01) + 0.002 * Y
+    model = RoadGrid(0.05 * X + 0.003 * np.sin(40 * X) + lean, 1e-3, 1e-3, 0.0, -0.2)
+    d = cross_slope_differences(truth, model, segs, ["ramp_plate"], 0.01, 0.1, model_tilt_y=0.002)
+    assert d == {"on_ramp": pytest.approx(-20.0, abs=1e-6), "off_ramp": pytest.approx(10.0, abs=1e-6)}
+    macro = {"channels": {"mx_N_m": {"accepted": [
+        {**_verdict("segment_cross_slope[ramp_plate]"), "physical": {"rms_mm_per_m": 14.0}}]}}}
+    row = score_diagnosis({"macro": []}, {"macro": macro}, {"ramp_cross_slope": d}).iloc[0]
+    assert row.effect == "ramp_cross_slope" and row.verdict == "found" and row.found_value == 14.0
+    assert math.isclose(row.true_value, math.sqrt((400 + 100) / 2))
+    # A configured lean adds to the road's; a road that barely leans is no hidden effect.
+    both = score_diagnosis({"macro": [{"name": "ramp_cross_slope", "slope_mm_per_m": 5.0, "rms_mm_per_m": 5.0}]},
+                           {"macro": macro}, {"ramp_cross_slope": d}).iloc[0]
+    assert math.isclose(both.true_value, math.sqrt((15 ** 2 + 15 ** 2) / 2))
+    flat = score_diagnosis({"macro": []}, {"macro": macro}, {"ramp_cross_slope": {"on_ramp": 1.0}})
+    assert list(flat.verdict) == ["false claim"]

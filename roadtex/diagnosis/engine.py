@@ -383,15 +383,21 @@ class Crosstalk(Candidate):
 
     The case carries the other channel's prediction in ``meta["cross"][source]``.
     Signature check, as for a gain: the coefficient fitted on the runs' mean
-    loads and on the mean-removed signals must agree within a factor ``ratio``
-    (a leak passes the static and the dynamic load alike), and ``|coefficient|``
-    must stay under ``max_coefficient`` (1-5 % is typical of transducers).
+    loads, on the mean-removed signals and inside each segment (training
+    cases, labels with at least ``min_samples``) must agree within a factor
+    ``ratio``, on the same side (a leak passes the static and the dynamic load
+    alike and does not know the surface it is on: a residual that follows the
+    source's load on one segment only, as a moment from joints struck at an
+    angle follows Fx over a misplaced block, is the road's), and
+    ``|coefficient|`` must stay under ``max_coefficient`` (1-5 % is typical of
+    transducers).
     """
 
     signature = "residual proportional to another channel's load, its static and dynamic parts alike"
 
-    def __init__(self, source: str, max_coefficient: float = 0.1, ratio: float = 2.0):
+    def __init__(self, source: str, max_coefficient: float = 0.1, ratio: float = 2.0, min_samples: int = 100):
         self.source, self.max_coefficient, self.ratio = source, float(max_coefficient), float(ratio)
+        self.min_samples = int(min_samples)
         self.name = f"crosstalk[{source}]"
 
     def _source(self, case):
@@ -401,7 +407,7 @@ class Crosstalk(Candidate):
             raise ValueError(f"case {case.case_id} carries no {self.source} prediction") from err
 
     def fit(self, cases):
-        r, q, r_mean, q_mean, r_fl, q_fl = [], [], [], [], [], []
+        r, q, r_mean, q_mean, r_fl, q_fl, lab = [], [], [], [], [], [], []
         for c in cases:
             src = self._source(c)
             use = np.isfinite(c.measured) & np.isfinite(c.predicted) & np.isfinite(src)
@@ -412,12 +418,19 @@ class Crosstalk(Candidate):
             q_mean.append(qq.mean())
             r_fl.append(rr - rr.mean())
             q_fl.append(qq - qq.mean())
+            lab.append(c.labels[use].astype(str) if c.labels is not None else np.full(rr.size, ""))
         if not r or sum(x.size for x in r) < 3:
             raise ValueError("too few samples to fit")
-        k, se = _scale(np.concatenate(r), np.concatenate(q))
-        return {"coefficient": k, "coefficient_se": se,
-                "coefficient[static]": _scale(np.asarray(r_mean), np.asarray(q_mean))[0],
-                "coefficient[fluctuation]": _scale(np.concatenate(r_fl), np.concatenate(q_fl))[0]}
+        r, q, lab = np.concatenate(r), np.concatenate(q), np.concatenate(lab)
+        k, se = _scale(r, q)
+        out = {"coefficient": k, "coefficient_se": se,
+               "coefficient[static]": _scale(np.asarray(r_mean), np.asarray(q_mean))[0],
+               "coefficient[fluctuation]": _scale(np.concatenate(r_fl), np.concatenate(q_fl))[0]}
+        for name in sorted(set(lab) - {""}):
+            inside = lab == name
+            if inside.sum() >= self.min_samples and np.any(q[inside] != 0):
+                out[f"coefficient[{name}]"] = _scale(r[inside], q[inside])[0]
+        return out
 
     def apply(self, case, params):
         return case.predicted + params["coefficient"] * self._source(case)
@@ -434,6 +447,11 @@ class Crosstalk(Candidate):
         if off:
             return (f"the leak differs between the static and dynamic load "
                     f"({', '.join(f'{n} {v:.3g}' for n, v in off.items())} against {k:.3g})")
+        off = {n: v for n, v in params.items() if n.startswith("coefficient[") and n not in
+               ("coefficient[static]", "coefficient[fluctuation]") and not _within_factor(v, k, self.ratio)}
+        if off:
+            return (f"the leak differs between segments ({', '.join(f'{n} {v:.3g}' for n, v in off.items())} "
+                    f"against {k:.3g}): not a transducer leak")
         return None
 
 

@@ -15,6 +15,9 @@ candidate                  extension                                      sensit
 ``surface_friction[<s>]``  one mu on surface ``s`` (paving to ramp plate) one, mu set to the probe value
 ``segment_profile[<s>]``   half-sine height series on the segments of     one per term and segment
                            surface ``s`` the pipeline modelled (ramps)
+``segment_cross_slope[<s>]`` one cross slope per segment of surface ``s``  one per probe slope and
+                           about the wheel's track (a modelled ramp       segment (a grid: the response
+                           leaning across)                                is far from linear)
 ``sensor_gain``            the transducer reads ``g`` times the load      none
 ``crosstalk[<source>]``    the transducer leaks ``k`` times another       none (the source's simulation)
                            channel's load into this one
@@ -29,7 +32,8 @@ candidate                  extension                                      sensit
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
 ``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``,
-``mode-<f>Hz-<m>kg``, ``ro-<k>-cos`` and ``ro-<k>-sin``. The fitted
+``mode-<f>Hz-<m>kg``, ``ro-<k>-cos`` and ``ro-<k>-sin``, ``xs-<segment>-p<slope>`` and ``xs-<segment>-m<slope>``
+(mm per m, plus or minus). The fitted
 extension of every accepted physical cause is turned back into a
 :class:`~roadtex.vehicle.extension.ModelExtension` (:func:`extended_model`),
 which the workflow re-simulates: that run is the "extended" column of
@@ -60,16 +64,18 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.interpolate import PchipInterpolator
+from scipy.optimize import minimize_scalar
 
 from roadtex.diagnosis.engine import (Candidate, Case, Crosstalk, Fixed, Gain, LinearisedRefit,
                                       _correlation_inflation, diagnose)
 from roadtex.diagnosis.signatures import parabola_vertex
 from roadtex.diagnosis.vehicle_cases import vehicle_case
 from roadtex.errors import InputError
-from roadtex.vehicle.extension import ENVELOPING_PARAMETER
+from roadtex.vehicle.extension import ENVELOPING_PARAMETER, MAX_CROSS_SLOPE
 from roadtex.vehicle.road_surface import DEFAULT_MU
 
-__all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "TyreEnveloping", "WheelRunout", "extended_model",
+__all__ = ["SKID_CHANNEL", "AxleMode", "LinearisedCause", "SegmentCrossSlope", "TyreEnveloping", "cross_slope_run", "WheelRunout", "extended_model",
            "macro_candidates", "macro_cases", "read_skid", "run_macro_diagnosis", "sensitivity_runs",
            "skid_plan_problem", "skid_runs", "with_skid_mu"]
 
@@ -80,6 +86,9 @@ SKID_CHANNEL = "skid_mu"
 ENVELOPING_RUNS = ("env-up", "env-down")
 #: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
 _SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode", "wheel_runout")
+#: The cross slope is fitted on the channel that sees roll (``cross_slope_channel``, the overturning moment:
+#: the height under the track, which Fz sees, does not change) and judged as it is on the channels after it.
+_CROSS_PREFIX = "segment_cross_slope["
 
 
 def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping | None = None) -> dict[str, dict]:
@@ -117,6 +126,14 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
+    slope_surfaces = cfg.get("cross_slope_surfaces") or [] if _cross_slope_on(cfg) else []
+    for surface in slope_surfaces:
+        if surface not in surfaces:
+            raise ValueError(f"diagnosis.macro.cross_slope_surfaces: {surface!r} is not a surface of the trailer "
+                             f"section (surfaces: {sorted(surfaces)})")
+    for seg in _cross_slope_segments(cfg, segments):
+        for slope in cfg["cross_slope_probes_mm_per_m"]:
+            out[cross_slope_run(seg["name"], slope)] = {"segment_cross_slope": {seg["name"]: [float(slope) * 1e-3] * 2}}
     for k in cfg.get("runout_orders") or []:
         probe = float(cfg["runout_probe_mm"]) * 1e-3
         for part, pair in (("cos", [probe, 0.0]), ("sin", [0.0, probe])):
@@ -271,6 +288,11 @@ def _friction_candidate(cfg: Mapping, surface: str, channel: str | None = None) 
 
 def _check_candidate_config(cfg: Mapping, trailer: Mapping | None) -> None:
     """Build the configured candidates whose settings they check themselves, and what they cannot check."""
+    if cfg.get("cross_slope_surfaces"):
+        if cfg.get("cross_slope_channel") not in CHANNELS:
+            raise ValueError(f"diagnosis.macro.cross_slope_channel: expected one of {CHANNELS}, "
+                             f"got {cfg.get('cross_slope_channel')!r}")
+        SegmentCrossSlope("check", [], cfg["cross_slope_probes_mm_per_m"])
     if cfg.get("enveloping_probe_factor") is not None:
         _enveloping(cfg)
     if cfg.get("runout_orders"):
@@ -296,8 +318,34 @@ def mode_run(frequency_Hz: float, mass_kg: float) -> str:
     return f"mode-{float(frequency_Hz):g}Hz-{float(mass_kg):g}kg"
 
 
+def cross_slope_run(segment: str, slope_mm_per_m: float) -> str:
+    """The name of a cross-slope sensitivity run: ``xs-<segment>-p<slope>`` or ``-m<slope>`` (mm per m)."""
+    v = float(slope_mm_per_m)
+    return f"xs-{segment}-{'m' if v < 0 else 'p'}{abs(v):g}"
+
+
 def _profile_segments(cfg, segments):
     return [s for s in segments if s["surface"] in set(cfg["profile_surfaces"])]
+
+
+def _cross_slope_on(cfg) -> bool:
+    # Without its channel diagnosed the candidate has nothing to be fitted on: no runs either.
+    return bool(cfg.get("cross_slope_surfaces")) and cfg.get("cross_slope_channel") in cfg.get("channels", CHANNELS)
+
+
+def _cross_slope_segments(cfg, segments):
+    if not _cross_slope_on(cfg):
+        return []
+    return [s for s in segments if s["surface"] in set(cfg.get("cross_slope_surfaces") or [])]
+
+
+def _fitted_on(name: str, cfg: Mapping) -> str | None:
+    """The channel whose fit of a shared candidate the others judge and the extended model takes, or None."""
+    if name.startswith(_CROSS_PREFIX):
+        return cfg.get("cross_slope_channel")
+    if name.startswith(_SHARED_PREFIXES):
+        return cfg["profile_channel"]
+    return None
 
 
 class LinearisedCause(LinearisedRefit):
@@ -342,6 +390,125 @@ def _quadratic_fit(cases, basis, lo: float, hi: float) -> tuple[float, float, fl
     var = (float(resid @ resid) / max(r.size - 1, 1) / jj * _correlation_inflation(resid, jac)
            if jj > 0 else math.inf)
     return float(t), math.sqrt(var), float(resid @ resid)
+
+
+class SegmentCrossSlope(Candidate):
+    """Modelled segments that lean across: one cross slope per segment about the wheel's track, mm per m.
+
+    The wheel's response to a cross slope is far from linear (on the test
+    block the overturning moment per mm/m at 30 mm/m is 0.5-0.6 of what it is
+    at 10, less one way than the other), so each segment has a grid of probe
+    runs (``xs-<segment>-p<slope>``, ``-m<slope>``) and the response at a slope
+    ``t`` is interpolated between them and the baseline (zero) by a
+    shape-preserving cubic (PCHIP) sample by sample. The segments' responses
+    add (a block lies between the ramps). The fit is a coordinate descent
+    over the segments, each step a scan of the probed range and a bounded
+    refinement; its standard error is the Gauss-Newton one at the fit (the
+    curve's slope there), inflated for the residual's correlation. A fit at an end of the
+    probed range is rejected: the response beyond it is unknown.
+    """
+
+    signature = "overturning moment and lateral force residual confined to a modelled segment, repeatable"
+    #: Coordinate-descent sweeps over the segments (their responses barely overlap: two settle it).
+    SWEEPS = 4
+    #: Scan points per smallest probe interval before the bounded refinement.
+    SCAN_PER_INTERVAL = 8
+
+    def __init__(self, surface: str, segments: Sequence[str], probes_mm_per_m: Sequence[float]):
+        probes = sorted(float(v) for v in probes_mm_per_m)
+        if (len(set(probes)) != len(probes) or not probes or probes[0] >= 0 or probes[-1] <= 0
+                or not all(math.isfinite(v) and 0 < abs(v) < 1e3 * MAX_CROSS_SLOPE for v in probes)):
+            raise ValueError(f"cross_slope_probes_mm_per_m: expected distinct slopes of both signs, none zero, "
+                             f"each under {1e3 * MAX_CROSS_SLOPE:g} in size, got {list(probes_mm_per_m)!r}")
+        self.name, self.region = f"{_CROSS_PREFIX}{surface}]", surface
+        self.segments = list(segments)
+        self.nodes = np.array(sorted(probes + [0.0]))
+
+    def _responses(self, case, seg: str) -> np.ndarray:
+        sens = case.meta["sensitivities"]
+        rows = []
+        for v in self.nodes:
+            if v == 0:
+                rows.append(np.zeros_like(case.predicted))
+                continue
+            try:
+                rows.append(np.asarray(sens[cross_slope_run(seg, v)], dtype=np.float64))
+            except KeyError as err:
+                raise ValueError(f"case {case.case_id} has no cross-slope sensitivity {err}") from err
+        return np.vstack(rows)
+
+    def _curve(self, resp: np.ndarray) -> PchipInterpolator:
+        # Shape-preserving cubic through the probes: a saturating response is not cut into chords
+        # (which would overshoot the slope between the nodes).
+        return PchipInterpolator(self.nodes, resp, axis=0)
+
+    def _best(self, target: np.ndarray, curve: PchipInterpolator) -> float:
+        """The slope minimising ``|target - curve(t)|^2`` on the probed range: a scan, then a bounded refinement."""
+        lo, hi = float(self.nodes[0]), float(self.nodes[-1])
+        step = float(np.diff(self.nodes).min()) / self.SCAN_PER_INTERVAL
+        grid = np.linspace(lo, hi, int(round((hi - lo) / step)) + 1)
+
+        def sse(t):
+            e = target - curve(t)
+            return float(e @ e)
+
+        t0 = float(grid[np.argmin([sse(t) for t in grid])])
+        res = minimize_scalar(sse, bounds=(max(lo, t0 - step), min(hi, t0 + step)), method="bounded",
+                              options={"xatol": 1e-6 * (hi - lo)})
+        return float(res.x) if res.fun <= sse(t0) else t0
+
+    def fit(self, cases):
+        resid, resp = [], {s: [] for s in self.segments}
+        for c in cases:
+            r = c.measured - c.predicted
+            rs = {s: self._responses(c, s) for s in self.segments}
+            use = np.isfinite(r) & np.all([np.isfinite(v).all(axis=0) for v in rs.values()], axis=0)
+            resid.append(r[use])
+            for s in self.segments:
+                resp[s].append(rs[s][:, use])
+        r = np.concatenate(resid)
+        if r.size < 3:
+            raise ValueError("too few samples to fit")
+        curves = {s: self._curve(np.hstack(v)) for s, v in resp.items()}
+        t = dict.fromkeys(self.segments, 0.0)
+        for _ in range(self.SWEEPS):
+            for s in self.segments:
+                others = sum((curves[o](t[o]) for o in self.segments if o != s), np.zeros_like(r))
+                t[s] = self._best(r - others, curves[s])
+        e = r - sum((curves[s](t[s]) for s in self.segments), np.zeros_like(r))
+        out = {}
+        for s in self.segments:
+            jac = curves[s](t[s], 1)
+            jj = float(jac @ jac)
+            var = float(e @ e) / max(r.size - 1, 1) / jj * _correlation_inflation(e, jac) if jj > 0 else math.inf
+            out[f"xs-{s}"], out[f"xs-{s}_se"] = float(t[s]), math.sqrt(var)
+        return out
+
+    def apply(self, case, params):
+        out = case.predicted.copy()
+        for s in self.segments:
+            resp = self._responses(case, s)
+            ok = np.isfinite(resp).all(axis=0)
+            add = np.full_like(out, np.nan)
+            add[ok] = self._curve(resp[:, ok])(params[f"xs-{s}"])
+            out = out + add
+        return out
+
+    def check(self, cases, params):
+        lo, hi = self.nodes[0], self.nodes[-1]
+        edge = [f"{s} {params[f'xs-{s}']:.3g}" for s in self.segments
+                if not lo < params[f"xs-{s}"] < hi]
+        if edge:
+            return (f"unphysical: cross slope at an end of the probed range [{lo:g}, {hi:g}] mm/m ({', '.join(edge)}): "
+                    "the response beyond it is unknown")
+        return None
+
+    def reach(self, cases, params):
+        zero = {f"xs-{s}": 0.0 for s in self.segments}
+        probes = [{**zero, f"xs-{s}": float(v)} for s in self.segments for v in (self.nodes[0], self.nodes[-1])]
+        if len(self.segments) > 1:
+            probes += [{k: float(v) for k in zero} for v in (self.nodes[0], self.nodes[-1])]
+        return probes
 
 
 class TyreEnveloping(Candidate):
@@ -598,6 +765,10 @@ def macro_candidates(cfg: Mapping, segments: Sequence[Mapping],
             cands.append(LinearisedCause(f"segment_profile[{surface}]", names,
                                          "residual confined to a modelled segment, broadband, repeatable", surface,
                                          bounds={n: (-a_max, a_max) for n in names}))
+    for surface in cfg.get("cross_slope_surfaces") or []:
+        names = [s["name"] for s in _cross_slope_segments(cfg, prof) if s["surface"] == surface]
+        if names:
+            cands.append(SegmentCrossSlope(surface, names, cfg["cross_slope_probes_mm_per_m"]))
     if cfg.get("axle_mode_frequencies_Hz"):
         cands.append(_axle_mode(cfg))
     if cfg.get("runout_orders"):
@@ -664,6 +835,15 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
             length += seg_len
         out["coefficients_m"] = coeffs
         out["rms_mm"] = math.sqrt(mean_square / length) * 1e3 if length > 0 else float("nan")
+    elif name.startswith(_CROSS_PREFIX):
+        slopes = {k[3:]: v for k, v in p.items() if k.startswith("xs-") and not k.endswith("_se")}
+        out["slopes_mm_per_m"] = slopes
+        out["slopes_se_mm_per_m"] = {k: p[f"xs-{k}_se"] for k in slopes}
+        out["slopes_m_per_m"] = {k: [v * 1e-3] * 2 for k, v in slopes.items()}
+        vals = list(slopes.values())
+        # Two sizes: the signed mean (one shim under every ramp) and the rms (ramps leaning opposite ways).
+        out["mean_slope_mm_per_m"] = sum(vals) / len(vals) if vals else float("nan")
+        out["rms_mm_per_m"] = math.sqrt(sum(v * v for v in vals) / len(vals)) if vals else float("nan")
     elif name == "tyre_enveloping":
         f, se = _enveloping(cfg).factor(p)
         out = {"parameter": ENVELOPING_PARAMETER, "factor": f, "factor_se": se,
@@ -681,14 +861,15 @@ def _physical(verdict: Mapping, cfg: Mapping, runs: Mapping[str, dict], segments
 
 
 def _covered(cases, segments, cfg):
-    """The segments whose height profile every case sees whole, and the names of those it does not.
+    """The segments whose height profile (and cross slope) every case sees whole, and the names of those
+    it does not.
 
     A run that ends part-way down a ramp leaves the half-sine terms of that
-    ramp without the data that tells them apart: their fit is noise.
+    ramp (and its end's slope) without the data that tells them apart: their fit is noise.
     """
     lo = max(float(c.meta["distance_m"][0]) for c in cases)
     hi = min(float(c.meta["distance_m"][-1]) for c in cases)
-    profiled = {s["name"] for s in _profile_segments(cfg, segments)}
+    profiled = {s["name"] for s in _profile_segments(cfg, segments) + _cross_slope_segments(cfg, segments)}
     keep, dropped = [], []
     for s in segments:
         if s["name"] in profiled and not (float(s["x_start_m"]) >= lo and float(s["x_end_m"]) <= hi):
@@ -728,8 +909,9 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         result with each accepted cause's ``physical`` parameters;
         ``extension``: the extended model (:func:`extended_model`);
         ``sensor_gains``: accepted gains per channel; ``sensor_crosstalk``:
-        accepted leaks (target -> {source: coefficient}); ``training_repeats``
-        and ``profile_channel`` as configured; ``uncovered_segments``:
+        accepted leaks (target -> {source: coefficient}); ``training_repeats``,
+        ``profile_channel`` and ``cross_slope_channel`` (None without a
+        cross-slope candidate) as configured; ``uncovered_segments``:
         modelled segments the runs do not cover whole (no profile candidate).
     """
     runs = sensitivity_runs(cfg, segments)
@@ -738,14 +920,18 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         raise ValueError(f"sensitivity runs missing: {sorted(missing)}")
     out = {"channels": {}, "training_repeats": int(cfg["training_repeats"]), "profile_channel": cfg["profile_channel"]}
     pc = cfg["profile_channel"]
+    xc = cfg.get("cross_slope_channel") if _cross_slope_on(cfg) else None
+    out["cross_slope_channel"] = xc
     channels = list(cfg["channels"])
     for channel in channels:
         if channel not in CHANNELS:
             raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")
     # The channel that sees heights goes first: a road profile or a tyre re-fit is fitted there
-    # and judged on the other channels as it is (one road, one tyre).
-    order = ([pc] if pc in channels else []) + [c for c in channels if c != pc]
-    from_profile = {}
+    # and judged on the other channels as it is (one road, one tyre); the channel that sees roll
+    # next, where the cross slope is fitted.
+    first = [pc] + ([xc] if xc != pc else [])
+    order = [c for c in first if c in channels] + [c for c in channels if c not in first]
+    fitted = {}
     results = {}
     for channel in order:
         cases = macro_cases(measured, baseline, sensitivities, channel, int(cfg["training_repeats"]), comparison,
@@ -754,14 +940,17 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
             # Every channel's cases share one grid per repeat: coverage is the same for all.
             usable, out["uncovered_segments"] = _covered(cases, segments, cfg)
         cands, base = macro_candidates(cfg, segments, profile_segments=usable, channel=channel, runs=runs)
+        kept = []
+        for c in cands:
+            owner = _fitted_on(c.name, cfg)
+            if owner is None or owner == channel:
+                kept.append(c)
+            elif c.name in fitted:
+                kept.append(Fixed(c, fitted[c.name], f"fitted on {owner}"))
         if channel != pc:
-            note = f"fitted on {pc}"
-            cands = [Fixed(c, from_profile[c.name], note) if c.name in from_profile else c for c in cands
-                     if not c.name.startswith(_SHARED_PREFIXES) or c.name in from_profile]
             base.acceptable = False
-        res = diagnose(cases, cands, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
-        if channel == pc:
-            from_profile = {v["name"]: v["params"] for v in res["accepted"] if v["name"].startswith(_SHARED_PREFIXES)}
+        res = diagnose(cases, kept, base, z=z, min_gain_pct=min_gain_pct, max_causes=max_causes)
+        fitted.update({v["name"]: v["params"] for v in res["accepted"] if _fitted_on(v["name"], cfg) == channel})
         results[channel] = _reported(res, cases, cfg, runs, usable)
     out["channels"] = {c: results[c] for c in channels}
     if skid is not None:
@@ -796,14 +985,16 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
     accepted cross-talk (``target -> {source: coefficient}``).
 
     Geometry and the tyre re-fit come from the channel that sees heights
-    (``cfg["profile_channel"]``); a surface's friction from the skid channel
+    (``cfg["profile_channel"]``), a cross slope from the channel that sees
+    roll (``cfg["cross_slope_channel"]``); a surface's friction from the skid channel
     when accepted there (a sliding tyre measures it directly; Eq. 22 gains of
     different channels are not comparable), else from the channel where its
     cause gained most; a sensor gain belongs to its own channel. Each
     accepted verdict is marked ``used_in_extension`` (a profile or re-fit
     accepted on another channel is evidence, not part of the model).
     """
-    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "axle_mode": {}, "wheel_runout": []}
+    ext = {"tyre_factors": {}, "surface_mu": {}, "segment_harmonics": {}, "segment_cross_slope": {}, "axle_mode": {},
+           "wheel_runout": []}
     best_mu = {}
     for channel, res in channels.items():
         for v in res["accepted"]:
@@ -821,7 +1012,9 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                     best_mu[surface] = (rank, phys["mu"], v)
                 else:
                     v["used_in_extension"] = False
-            elif channel == cfg["profile_channel"]:
+            elif name.startswith(_CROSS_PREFIX) and channel == _fitted_on(name, cfg):
+                ext["segment_cross_slope"].update(phys["slopes_m_per_m"])
+            elif channel == cfg["profile_channel"] and not name.startswith(_CROSS_PREFIX):
                 if name == "baseline_refit":
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
                 elif name == "tyre_enveloping":
@@ -900,6 +1093,6 @@ def read_report(path) -> dict:
             isinstance(k, (int, float)) and math.isfinite(k) for k in v.values()) for v in xt.values()):
         raise InputError(path, "sensor_crosstalk", f"a mapping target -> {{source: finite coefficient}}, got {xt!r}")
     if not isinstance(report["extension"], dict):
-        raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics, axle_mode, "
-                         "wheel_runout)")
+        raise InputError(path, "extension", "a mapping (tyre_factors, surface_mu, segment_harmonics, "
+                         "segment_cross_slope, axle_mode, wheel_runout)")
     return report

@@ -13,21 +13,35 @@ of the world's construction (:data:`INHERENT`): the bench's friction truth is
 computed on a surface finer than the laser resolves, so texture below the
 scan's resolution is always there.
 
+A difference the pipeline's own road makes is scored as a hidden effect too,
+measured from the truth (:func:`cross_slope_differences`): the stereo road's
+modelled ramps take the cross slope of the block edges they were built from,
+so on a measured campaign they lean across where the true ramps are level; a
+``ramp_cross_slope`` row then holds that difference (with any configured
+lean added), the diagnosis's cross slope its finding.
+
 Only the validation rule and tests call this; the diagnosis never reads truth.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 
+import numpy as np
 import pandas as pd
+from scipy import ndimage
 
-__all__ = ["COLUMNS", "INHERENT", "NAMING", "SIZE_ONLY", "score_diagnosis"]
+from roadtex.surface.grid import RoadGrid
+
+__all__ = ["COLUMNS", "INHERENT", "MIN_ROAD_CROSS_SLOPE_MM_PER_M", "NAMING", "SIZE_ONLY", "cross_slope_differences",
+           "score_diagnosis"]
 
 #: Effect -> (stage, candidate name or a prefix ending in "[", true parameter key, found parameter key).
 NAMING = {
     "ramp_unevenness": ("macro", "segment_profile[", "rms_mm", "rms_mm"),
     "ramp_friction": ("macro", "surface_friction[", "mu", "mu"),
+    "ramp_cross_slope": ("macro", "segment_cross_slope[", "rms_mm_per_m", "rms_mm_per_m"),
     "wft_gain": ("macro", "sensor_gain", "gain", "gain"),
     "wft_crosstalk": ("macro", "crosstalk[", "coefficient", "coefficient"),
     "wft_lag": ("macro", "sensor_lag", "lag_s", "lag_s"),
@@ -48,6 +62,9 @@ SIZE_ONLY = {"partial_contact"}
 INHERENT = {"fine_texture": "the bench's friction truth is computed on a surface finer than the laser resolves",
             "rubber_warmup": "the tread heats along every run (flash heating) while the estimate takes the after "
                              "frame's temperature throughout"}
+#: A road's modelled segments leaning across by less than this (rms over the segments) against the truth
+#: are not scored as a hidden cross slope: the diagnosis could not be blamed for missing it.
+MIN_ROAD_CROSS_SLOPE_MM_PER_M = 2.0
 #: Columns of :func:`score_diagnosis`.
 COLUMNS = ("stage", "channel", "effect", "candidate", "verdict", "round", "true_value", "found_value", "note")
 
@@ -101,7 +118,67 @@ def _unobservable(verdicts: list[dict]) -> str | None:
             f"by at most {reach:.2g} points")
 
 
-def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> pd.DataFrame:
+def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments: Sequence[Mapping],
+                            surfaces: Sequence[str], track_y_m: float, half_band_m: float = 0.1,
+                            model_tilt_y: float = 0.0) -> dict[str, float]:
+    """The cross slope the model's road lacks on each segment of ``surfaces``, mm per m.
+
+    Truth minus model over the band ``|y - track_y_m| <= half_band_m`` (the
+    tread's width about its track: a modelled plate is not planar across, its
+    lanes take the levels of the sett tops they meet, so the slope depends on
+    the band), the slope across fitted row by row with each row's own level
+    and pooled over the segment's rows. ``model_tilt_y``:
+    the cross slope the run removed when it levelled the road on its floors
+    (``run.json`` ``levelling.slope_y``).
+    """
+    out = {}
+    cols = np.abs(model_grid.y - float(track_y_m)) <= float(half_band_m)
+    y = model_grid.y[cols]
+    for seg in segments:
+        if seg["surface"] not in set(surfaces):
+            continue
+        rows = (model_grid.x >= float(seg["x_start_m"])) & (model_grid.x < float(seg["x_end_m"]))
+        if rows.sum() < 2 or cols.sum() < 3:
+            continue
+        X, Y = np.meshgrid(model_grid.x[rows], y, indexing="ij")
+        zt = ndimage.map_coordinates(true_grid.z, [(X - true_grid.x0) / true_grid.dx, (Y - true_grid.y0) / true_grid.dy],
+                                     order=1, mode="nearest")
+        d = zt - (model_grid.z[rows][:, cols] - float(model_tilt_y) * Y)
+        ok = np.isfinite(d)
+        num = den = 0.0
+        for drow, okrow, yrow in zip(d, ok, Y):
+            if okrow.sum() < 3:
+                continue
+            yc = yrow[okrow] - yrow[okrow].mean()
+            num += float(yc @ (drow[okrow] - drow[okrow].mean()))
+            den += float(yc @ yc)
+        if den > 0:
+            out[seg["name"]] = num / den * 1e3
+    return out
+
+
+def _with_road(effects: Mapping, road: Mapping | None) -> dict:
+    """The macro effects with the road's own cross-slope difference folded into ``ramp_cross_slope``."""
+    out = {k: list(v or []) for k, v in effects.items()}
+    slopes = dict((road or {}).get("ramp_cross_slope") or {})
+    if not slopes:
+        return out
+    macro = out.setdefault("macro", [])
+    configured = next((e for e in macro if e.get("name") == "ramp_cross_slope"), None)
+    extra = float(configured["slope_mm_per_m"]) if configured else 0.0
+    total = {k: v + extra for k, v in slopes.items()}
+    rms = math.sqrt(sum(v * v for v in total.values()) / len(total))
+    if configured is None and rms < MIN_ROAD_CROSS_SLOPE_MM_PER_M:
+        return out
+    entry = {"name": "ramp_cross_slope", "rms_mm_per_m": rms, "slopes_mm_per_m": total,
+             "origin": "the road's modelled ramps against the true ones" + (" plus the configured lean"
+                                                                            if configured else "")}
+    out["macro"] = [e for e in macro if e is not configured] + [entry]
+    return out
+
+
+def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None],
+                    road: Mapping | None = None) -> pd.DataFrame:
     """One row per hidden effect and per named cause (see the module notes).
 
     Parameters
@@ -111,7 +188,13 @@ def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None]) -> 
     reports : mapping
         ``"macro"`` and ``"micro"`` diagnosis reports (``None`` for a stage
         that did not run: its effects are ``not diagnosed``).
+    road : mapping, optional
+        Differences of the pipeline's road from the truth: ``ramp_cross_slope``,
+        segment -> mm per m (:func:`cross_slope_differences`). With an rms
+        of at least :data:`MIN_ROAD_CROSS_SLOPE_MM_PER_M` (or a configured
+        ``ramp_cross_slope``, to which it is added) it is a hidden cross slope.
     """
+    effects = _with_road(effects, road)
     accepted = _accepted(reports)
     rows, explained = [], set()
     for stage in ("macro", "micro"):

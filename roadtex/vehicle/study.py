@@ -88,7 +88,7 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         if ext.axle_mode or ext.wheel_runout:
             raise ValueError("axle_mode and wheel_runout apply to the trailer (its axle, its measured wheel), "
                              "not to the quarter car")
-        series, meta = simulate_quarter_car(ext.grid(grid, segments), trailer.quarter_car(), tyre, speed_kmh, settings,
+        series, meta = simulate_quarter_car(ext.grid(grid, segments, y), trailer.quarter_car(), tyre, speed_kmh, settings,
                                             float(rc["start_x_m"]), length - float(rc["end_margin_m"]), y,
                                             progress=progress)
         meta["quarter_car_from"] = "trailer: one wheel, the body mass on its spring at rest"
@@ -100,7 +100,7 @@ def run_from_config(vehicle: str, grid: RoadGrid, segments: list[dict], cfg: dic
         z_flat = flat_track_height(grid, segments, rc["flat_reference_surfaces"])
         start, end = float(rc["start_x_m"]), length - float(rc["end_margin_m"])
         right = flat_track(z_flat, start, end, y - trailer.track_m)
-        left = road_surface(ext.grid(grid, segments), mu=ext.mu(segments, DEFAULT_MU))
+        left = road_surface(ext.grid(grid, segments, y), mu=ext.mu(segments, DEFAULT_MU))
         series, meta = simulate_trailer(left, right, trailer, tyre, speed_kmh, settings, start, end, y,
                                         progress=progress, left_runout=ext.runout(), locked_wheels=locked_wheels)
         meta["flat_track_height_m"] = z_flat

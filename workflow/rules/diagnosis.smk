@@ -171,7 +171,13 @@ if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
     rule validate_diagnosis:
         input:
             **(
-                {"macro": "results/diagnosis/macro.json"}
+                {
+                    "macro": "results/diagnosis/macro.json",
+                    # The road's own modelled ramps against the true ones (their lean across).
+                    "truth_surface": f"{CAMPAIGN_DIR}/truth/surfaces/{TRAILER_SECTION}.npz",
+                    "road_grid": f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
+                    "baseline_meta": f"{MACRO_PLAN['baseline']}/run.json",
+                }
                 if MACRO_PLAN is not None
                 else {}
             ),
@@ -186,5 +192,9 @@ if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
             md="results/tables/diagnosis_validation.md",
         log:
             "results/logs/validate_diagnosis.log",
+        params:
+            cross_slope_surfaces=DIAG_MACRO["cross_slope_surfaces"],
+            tyre=VEHICLE.get("tyre", {}),
+            tyre_resolution=DIAG_MACRO["tyre_resolution"],
         script:
             "../../scripts/validate_diagnosis.py"

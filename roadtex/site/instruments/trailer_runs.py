@@ -343,6 +343,26 @@ def _effect_ramp_unevenness(world: MeasuredWorld, params: dict, rng: np.random.G
             "shape_seed": shape_seed, "ramps_m": [list(r) for r in ramps]}
 
 
+def _effect_ramp_cross_slope(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
+    """The hand-built ramp plates lean across by ``slope_mm_per_m`` (a shim under one side) about the
+    road's centre line, where the pipeline models them level across: a step across where each meets its
+    level neighbours, as a tilted plate laid against them has."""
+    slope = float(params["slope_mm_per_m"]) * 1e-3
+    if not (math.isfinite(slope) and 0 < abs(slope) < 0.1):
+        raise ValueError(f"effect ramp_cross_slope: need 0 < |slope_mm_per_m| < 100, got {params!r}")
+    ramps = _ramp_ranges(world, "ramp_cross_slope")
+    g = world.left_road.grid
+    x, y = g.x, g.y
+    on_ramp = np.zeros(x.size, dtype=bool)
+    for x0, x1 in ramps:
+        on_ramp |= (x >= x0) & (x < x1)
+    centre = 0.5 * (float(y[0]) + float(y[-1]))
+    dz = np.where(on_ramp, slope, 0.0)[:, None] * (y - centre)[None, :]
+    world.left_road = RoadSurface(g.with_z(g.z + dz), mu=world.left_road._mu_spec)
+    return {"slope_mm_per_m": slope * 1e3, "rms_mm_per_m": abs(slope) * 1e3, "centre_y_m": centre,
+            "ramps_m": [list(r) for r in ramps]}
+
+
 def _effect_ramp_friction(world: MeasuredWorld, params: dict, rng: np.random.Generator) -> dict:
     """The painted ramp plates grip less (or more) than the paving and floor: one mu per surface."""
     mu_ramp = float(params["mu"])
@@ -360,7 +380,8 @@ EFFECTS: dict[str, Callable] = {"wft_gain": _effect_wft_gain, "wft_lag": _effect
                                 "wft_crosstalk": _effect_wft_crosstalk, "tyre_calibration": _effect_tyre_calibration,
                                 "tyre_enveloping": _effect_tyre_enveloping, "axle_mode": _effect_axle_mode,
                                 "tyre_runout": _effect_tyre_runout,
-                                "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction}
+                                "ramp_unevenness": _effect_ramp_unevenness, "ramp_friction": _effect_ramp_friction,
+                                "ramp_cross_slope": _effect_ramp_cross_slope}
 
 
 def apply_effects(world: MeasuredWorld, effects: list, rng: np.random.Generator) -> list[dict]:
