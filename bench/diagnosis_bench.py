@@ -10,7 +10,9 @@ sign), a leak of Fz into Fy (1-4 %, either sign), a stiffer or softer tyre
 (15-40 %), a ramp-plate friction change (0.3-0.6), wavy ramps with a gain, or a
 belt 2.5-4 times as stiff in bending (``tyre_enveloping``), or an axle mode of 9-18 Hz
 with a modal mass of 5-10 kg (``axle_mode``), or a tyre 0.7-1.5 mm out of round at wheel
-order 1 and up to 0.4 mm at order 2 (``tyre_runout``); the last two towed at 15 km/h after a
+order 1 and up to 0.4 mm at order 2 (``tyre_runout``), or ramps leaning 5-20 mm/m across either way
+(``ramp_cross_slope``: its own site with the overturning moment diagnosed and the cross-slope
+candidate on, judged on Mx); the axle mode and run-out towed at 15 km/h after a
 3 m lead-in (their own site, with the study's axle-mode grid and run-out candidate, which
 the 5 km/h site leaves out: at 5 km/h the block barely
 excites a mode and a run-out mostly lifts the wheel). The measured world is the test config's
@@ -45,7 +47,7 @@ from roadtex.site.trials import merged_config, trial_site
 
 REPO = Path(__file__).resolve().parents[1]
 KINDS = ("null", "ramp_unevenness", "wft_gain", "wft_crosstalk", "tyre_calibration", "ramp_friction",
-         "ramp_unevenness+wft_gain", "tyre_enveloping", "axle_mode", "tyre_runout")
+         "ramp_unevenness+wft_gain", "tyre_enveloping", "axle_mode", "tyre_runout", "ramp_cross_slope")
 #: Kinds towed at 15 km/h after a 3 m lead-in (their own site): at 5 km/h an axle mode is barely excited and a
 #: run-out mostly lifts the wheel; over the short lead-in the wheel turns half a revolution.
 FAST_KINDS = {"axle_mode", "tyre_runout"}
@@ -53,16 +55,22 @@ FAST_KINDS = {"axle_mode", "tyre_runout"}
 #: rolling at 5 km/h cannot see a ramp-plate friction change, the skid channel can (bench/diagnosis_skid_bench.py
 #: has its own sweep of it with nulls).
 LOCKED_KINDS = {"ramp_friction"}
+#: Kinds whose site also diagnoses the overturning moment with the cross-slope candidate on (the trials' default
+#: channels, Fz and Fy, cannot fit a lean across).
+ROLL_KINDS = {"ramp_cross_slope"}
+ROLL_MACRO = {"channels": ["fz_N", "fy_N", "mx_N_m"], "cross_slope_surfaces": ["ramp_plate"]}
 #: The candidate that names each effect, and whether the runs of its site can see it (tests pin both).
 NAMES = {"ramp_unevenness": "segment_profile[ramp_plate]", "wft_gain": "sensor_gain",
          "wft_crosstalk": "crosstalk[fz_N]", "tyre_calibration": "baseline_refit",
          "ramp_friction": "surface_friction[ramp_plate]", "tyre_enveloping": "tyre_enveloping",
-         "axle_mode": "axle_mode", "tyre_runout": "wheel_runout"}
+         "axle_mode": "axle_mode", "tyre_runout": "wheel_runout", "ramp_cross_slope": "segment_cross_slope[ramp_plate]"}
 #: The channel each effect shows on.
 CHANNEL = {"ramp_unevenness": "fz_N", "wft_gain": "fz_N", "wft_crosstalk": "fy_N", "tyre_calibration": "fz_N",
-           "ramp_friction": "skid_mu", "tyre_enveloping": "fz_N", "axle_mode": "fz_N", "tyre_runout": "fz_N"}
+           "ramp_friction": "skid_mu", "tyre_enveloping": "fz_N", "axle_mode": "fz_N", "tyre_runout": "fz_N",
+           "ramp_cross_slope": "mx_N_m"}
 DETECTABLE = {"ramp_unevenness": True, "wft_gain": True, "wft_crosstalk": True, "tyre_calibration": True,
-              "ramp_friction": True, "tyre_enveloping": True, "axle_mode": True, "tyre_runout": True}
+              "ramp_friction": True, "tyre_enveloping": True, "axle_mode": True, "tyre_runout": True,
+              "ramp_cross_slope": True}
 
 
 
@@ -105,6 +113,10 @@ def draw_case(k: int) -> dict:
         a1, a2 = float(rng.uniform(0.7, 1.5)), float(rng.uniform(0.0, 0.4))
         effects.append({"name": "tyre_runout", "order1_mm": a1, "order2_mm": a2})
         truth["tyre_runout"] = a1
+    if kind == "ramp_cross_slope":
+        slope = float(rng.choice([-1, 1]) * rng.uniform(5.0, 20.0))
+        effects.append({"name": "ramp_cross_slope", "slope_mm_per_m": slope})
+        truth["ramp_cross_slope"] = slope
     return {"case": k, "kind": kind, "effects": effects, "truth": truth}
 
 
@@ -126,6 +138,8 @@ def _value(v):
         return p["frequency_Hz"]
     if v["name"] == "wheel_runout":
         return p["order1_mm"]
+    if v["name"].startswith("segment_cross_slope["):
+        return p["mean_slope_mm_per_m"]
     return float("nan")
 
 
@@ -141,7 +155,8 @@ def score(case: dict, report: dict) -> dict:
     hidden = {NAMES[e] for e in case["truth"]}
     claimed = {n for names in accepted.values() for n in names}
     row = {"case": case["case"], "kind": case["kind"], "truth": case["truth"], "accepted_fz": accepted["fz_N"],
-           "accepted_fy": accepted["fy_N"], "accepted_skid": accepted.get("skid_mu", []),
+           "accepted_fy": accepted["fy_N"], "accepted_mx": accepted.get("mx_N_m", []),
+           "accepted_skid": accepted.get("skid_mu", []),
            "false_claim": bool(claimed - hidden),
            "heldout_before_pct": report["channels"]["fz_N"]["error_before_pct"],
            "heldout_after_pct": report["channels"]["fz_N"]["error_after_pct"]}
@@ -152,7 +167,8 @@ def score(case: dict, report: dict) -> dict:
         NAMES[e] in accepted.get(CHANNEL[e], []) and accepted[CHANNEL[e]][0] in hidden for e in detectable)
     errs = []
     for e, true in case["truth"].items():
-        found = [v for ch in ("fz_N", "fy_N", "skid_mu") for v in report["channels"].get(ch, {}).get("accepted", [])
+        found = [v for ch in ("fz_N", "fy_N", "mx_N_m", "skid_mu")
+                 for v in report["channels"].get(ch, {}).get("accepted", [])
                  if v["name"] == NAMES[e]]
         if found:
             errs.append(_rel_error(e, _value(found[0]), true))
@@ -161,13 +177,13 @@ def score(case: dict, report: dict) -> dict:
     return row
 
 
-def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
+def main(n_cases: int = 88, out: str = "results/tables/diagnosis_benchmark.csv") -> pd.DataFrame:
     full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
     t0 = time.perf_counter()
     site = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
-    fast = locked = None
+    fast = locked = roll = None
     setup_s = time.perf_counter() - t0
     rows = []
     for k in range(n_cases):
@@ -189,6 +205,12 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
                 locked = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, locked=True)
                 setup_s += time.perf_counter() - t0
             here = locked
+        if case["kind"] in ROLL_KINDS:
+            if roll is None:
+                t0 = time.perf_counter()
+                roll = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=ROLL_MACRO)
+                setup_s += time.perf_counter() - t0
+            here = roll
         # Each case has its own repeats (noise, tracks, start marks) over the same block.
         t = time.perf_counter()
         skid = (here.measured(case["effects"], draw=k + 1, brake="locked") if case["kind"] in LOCKED_KINDS
@@ -197,7 +219,8 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
         row = score(case, rep)
         row["wall_s"] = time.perf_counter() - t
         rows.append(row)
-        print(f"case {k} {case['kind']}: fz {row['accepted_fz']} fy {row['accepted_fy']} skid {row['accepted_skid']} "
+        print(f"case {k} {case['kind']}: fz {row['accepted_fz']} fy {row['accepted_fy']} mx {row['accepted_mx']} "
+              f"skid {row['accepted_skid']} "
               f"hit={row['hit']} "
               f"false={row['false_claim']} err={row['max_param_rel_error']:.3g}", flush=True)
     df = pd.DataFrame(rows)
@@ -219,5 +242,5 @@ def main(n_cases: int = 80, out: str = "results/tables/diagnosis_benchmark.csv")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 80,
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 88,
          sys.argv[2] if len(sys.argv) > 2 else "results/tables/diagnosis_benchmark.csv")

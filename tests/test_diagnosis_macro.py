@@ -621,6 +621,11 @@ def test_the_cross_slope_is_fitted_on_its_channel_judged_on_the_later_ones_and_e
     assert rep["channels"]["mx_N_m"]["accepted"][0]["used_in_extension"]
     assert not rep["channels"]["fy_N"]["accepted"][0]["used_in_extension"]
     ModelExtension.from_dict(ext)
+    row = {**verdict, "physical": phys, "passed": True, "gain_se_pct": 1.0, "error_before_pct": 80.0,
+           "error_after_pct": 40.0, "region_error_before_pct": 90.0, "region_error_after_pct": 30.0, "reason": ""}
+    table = macro_table({"channels": {"mx_N_m": {"accepted": [row], "rounds": [row]}}})
+    assert table["value"].iloc[0] == pytest.approx(phys["rms_mm_per_m"])
+    assert "on_ramp 12 +- 1" in table["main_parameter"].iloc[0] and "off_ramp -18 +- 2" in table["main_parameter"].iloc[0]
 
 
 def test_a_leak_that_follows_its_source_on_one_segment_only_is_not_a_transducer_leak():

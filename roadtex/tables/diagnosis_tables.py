@@ -19,7 +19,8 @@ MACRO_NOTE = (
     "inside the candidate's surface. reach_pct is the largest mean change of the held-out errors the "
     "candidate makes at the edges of its credible range: under min_gain_pct these runs cannot show the "
     "cause whatever its size. main_parameter is the cause's physical parameter: tyre factors, a "
-    "friction coefficient, the rms height of the fitted ramp profile (mm), a sensor gain, a cross-talk "
+    "friction coefficient, the rms height of the fitted ramp profile (mm), the rms over the ramps of their "
+    "fitted cross slope (mm per m, each segment's in the label), a sensor gain, a cross-talk "
     "coefficient, the belt's bending-stiffness factor (enveloping), an axle mode's frequency or the order-1 "
     "run-out (mm); value_se is its "
     "least-squares standard error inflated for the correlation of residual and regressor along the run "
@@ -43,6 +44,10 @@ def _main(name: str, phys: Mapping) -> tuple[str, float | None, float | None]:
         return "mu", phys["mu"], phys["mu_se"]
     if name.startswith("segment_profile["):
         return "rms_mm", phys["rms_mm"], None
+    if name.startswith("segment_cross_slope["):
+        se = phys["slopes_se_mm_per_m"]
+        each = ", ".join(f"{k} {v:.3g} +- {se[k]:.2g}" for k, v in phys["slopes_mm_per_m"].items())
+        return f"rms_mm_per_m (cross slope: {each})", phys["rms_mm_per_m"], None
     if name == "sensor_gain":
         return "gain", phys["gain"], phys["gain_se"]
     if name.startswith("crosstalk["):
