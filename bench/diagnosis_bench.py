@@ -181,36 +181,30 @@ def main(n_cases: int = 88, out: str = "results/tables/diagnosis_benchmark.csv")
     full = merged_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()),
                   yaml.safe_load((REPO / "config" / "test.yaml").read_text()))
     camp = copy.deepcopy(full["campaign"])
-    t0 = time.perf_counter()
-    site = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242)
-    fast = locked = roll = None
-    setup_s = time.perf_counter() - t0
+    camp15 = copy.deepcopy(camp)
+    camp15["wft"]["speed_kmh"], camp15["wft"]["start_x_m"] = 15.0, -3.0
+    study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["diagnosis"]["macro"]
+    # Each kind's site, built the first time a case needs it.
+    factories = {
+        "default": lambda: trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242),
+        "fast": lambda: trial_site(camp15, full["vehicle"], full["diagnosis"], seed=424242,
+                                   macro={k2: v for k2, v in study.items() if k2.startswith(("axle_mode_", "runout_"))}),
+        "locked": lambda: trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, locked=True),
+        "roll": lambda: trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=ROLL_MACRO),
+    }
+    sites = {}
+    setup_s = 0.0
     rows = []
     for k in range(n_cases):
         case = draw_case(k)
-        here = site
-        if case["kind"] in FAST_KINDS:
-            if fast is None:
-                t0 = time.perf_counter()
-                camp15 = copy.deepcopy(camp)
-                camp15["wft"]["speed_kmh"], camp15["wft"]["start_x_m"] = 15.0, -3.0
-                study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["diagnosis"]["macro"]
-                fast = trial_site(camp15, full["vehicle"], full["diagnosis"], seed=424242,
-                                  macro={k2: v for k2, v in study.items() if k2.startswith(("axle_mode_", "runout_"))})
-                setup_s += time.perf_counter() - t0
-            here = fast
-        if case["kind"] in LOCKED_KINDS:
-            if locked is None:
-                t0 = time.perf_counter()
-                locked = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, locked=True)
-                setup_s += time.perf_counter() - t0
-            here = locked
-        if case["kind"] in ROLL_KINDS:
-            if roll is None:
-                t0 = time.perf_counter()
-                roll = trial_site(camp, full["vehicle"], full["diagnosis"], seed=424242, macro=ROLL_MACRO)
-                setup_s += time.perf_counter() - t0
-            here = roll
+        kind = case["kind"]
+        which = ("fast" if kind in FAST_KINDS else "locked" if kind in LOCKED_KINDS else "roll" if kind in ROLL_KINDS
+                 else "default")
+        if which not in sites:
+            t0 = time.perf_counter()
+            sites[which] = factories[which]()
+            setup_s += time.perf_counter() - t0
+        here = sites[which]
         # Each case has its own repeats (noise, tracks, start marks) over the same block.
         t = time.perf_counter()
         skid = (here.measured(case["effects"], draw=k + 1, brake="locked") if case["kind"] in LOCKED_KINDS
