@@ -646,3 +646,92 @@ def test_a_leak_that_follows_its_source_on_one_segment_only_is_not_a_transducer_
         assert (reason is None) == ok, reason
         if not ok:
             assert "differs between segments" in reason
+
+
+def _roll_world(seed=0):
+    """Baseline and sensitivity runs on Fz, Fy and Mx where only the cross slope moves Mx (saturating)."""
+    rng = np.random.default_rng(seed)
+    x = np.arange(-0.5, 2.4, 1e-3)
+    base = {"fz_N": 3900 + _smooth(rng, x, 250.0), "fy_N": 100 + _smooth(rng, x, 60.0),
+            "mx_N_m": 20 + _smooth(rng, x, 15.0)}
+    shapes = {s["name"]: np.exp(-0.5 * ((x - 0.5 * (s["x_start_m"] + s["x_end_m"])) / 0.1) ** 2)
+              * np.sin(2 * np.pi * x / 0.35) for s in SEGMENTS if s["surface"] == "ramp_plate"}
+
+    def series(chans, dx=0.0):
+        d = {"distance_m": x + dx}
+        for ch in ("fx_N", "fz_N", "fy_N", "mx_N_m", "my_N_m", "mz_N_m"):
+            d[f"left_{ch}"] = chans.get(ch, np.zeros_like(x))
+        return pd.DataFrame(d)
+
+    def response(slopes):
+        mx = sum((_saturating(v) * shapes[s] for s, v in slopes.items()), np.zeros_like(x))
+        return {"fz_N": np.zeros_like(x), "fy_N": 0.5 * mx, "mx_N_m": mx}
+
+    sens = {}
+    for name, ext in sensitivity_runs(XS_CFG, SEGMENTS).items():
+        if name.startswith("xs-"):
+            (seg, pair), = ext["segment_cross_slope"].items()
+            change = response({seg: pair[0] * 1e3})
+        elif name.startswith("tyre-"):
+            change = {"fz_N": 0.08 * (base["fz_N"] - 3900), "fy_N": 0.02 * (base["fy_N"] - 100),
+                      "mx_N_m": np.zeros_like(x)}
+        else:  # friction and heights: no response here
+            change = {ch: 1e-9 * _smooth(rng, x, 1.0) for ch in base}
+        sens[name] = series({ch: base[ch] + change[ch] for ch in base})
+    baseline = (series(base), {"measured_wheel": "left", "segments": SEGMENTS, "speed_kmh": 5.0})
+
+    def measured(slopes, n=4, noise=1.0):
+        out = []
+        for r in range(1, n + 1):
+            resp = response(slopes)
+            chans = {ch: base[ch] + resp[ch] + noise * rng.standard_normal(x.size) for ch in base}
+            out.append((series(chans, dx=rng.uniform(-0.02, 0.02)),
+                        {"measured_wheel": "left", "speed_kmh": 5.0, "repeat": r, "measurement": f"wft_r{r}"}))
+        return out
+
+    return baseline, sens, measured
+
+
+def test_a_lean_is_fitted_on_mx_first_and_judged_as_fitted_on_fz_and_fy():
+    baseline, sens, measured = _roll_world(3)
+    truth = {"on_ramp": 14.0, "off_ramp": -27.0}
+    rep = _diagnose(baseline, sens, measured(truth), XS_CFG)
+    assert rep["cross_slope_channel"] == "mx_N_m"
+    mx = rep["channels"]["mx_N_m"]
+    # Fz does not respond to the lean here: judged as fitted on Mx, it gains nothing and is not claimed.
+    fz = next(v for v in rep["channels"]["fz_N"]["rounds"] if v["name"] == "segment_cross_slope[ramp_plate]")
+    assert fz["params"] == mx["accepted"][0]["params"] and not fz["passed"]
+    assert rep["channels"]["fz_N"]["accepted"] == []
+    first = mx["accepted"][0]
+    assert first["name"] == "segment_cross_slope[ramp_plate]"
+    for s, t in truth.items():
+        assert abs(first["physical"]["slopes_mm_per_m"][s] - t) < 0.1 * abs(t), first["physical"]
+    assert mx["error_after_pct"] < 0.5 * mx["error_before_pct"]
+    fy = next(v for v in rep["channels"]["fy_N"]["rounds"] if v["name"] == "segment_cross_slope[ramp_plate]")
+    assert fy["params"] == first["params"] and fy["passed"]
+    assert rep["extension"]["segment_cross_slope"]["off_ramp"] == pytest.approx([first["params"]["xs-off_ramp"] * 1e-3] * 2)
+    # With Mx fitted first, the same channel as the profile's: the lean is fitted there.
+    same = _diagnose(baseline, sens, measured(truth), {**XS_CFG, "profile_channel": "mx_N_m"})
+    assert same["channels"]["mx_N_m"]["accepted"][0]["name"] == "segment_cross_slope[ramp_plate]"
+    assert same["extension"]["segment_cross_slope"]
+
+
+def test_a_segment_the_runs_do_not_see_gets_no_slope():
+    from roadtex.diagnosis.engine import Case
+    from roadtex.diagnosis.macro import SegmentCrossSlope, cross_slope_run
+    cand = SegmentCrossSlope("ramp_plate", ["on_ramp", "off_ramp"], [-40, -20, -10, 10, 20, 40])
+    cases = _slope_cases({"on_ramp": 12.0, "off_ramp": 0.0})
+    for c in cases:
+        for v in (-40, -20, -10, 10, 20, 40):
+            c.meta["sensitivities"][cross_slope_run("off_ramp", v)] = np.zeros_like(c.predicted)
+    p = cand.fit(cases[:2])
+    # A flat sum of squares: the slope nearest zero, no finite error, and not credible.
+    assert p["xs-off_ramp"] == 0.0 and not math.isfinite(p["xs-off_ramp_se"])
+    assert "not identifiable" in cand.check(cases, p)
+    # A sample the sensitivity runs do not cover is not predicted.
+    c = cases[2]
+    c.meta["sensitivities"][cross_slope_run("on_ramp", 10)][5] = np.nan
+    pred = cand.apply(c, p)
+    assert np.isnan(pred[5]) and np.isfinite(pred[6])
+    with pytest.raises(ValueError, match="one run name"):
+        SegmentCrossSlope("ramp_plate", ["on_ramp"], [-10, 10, 10.0000001])

@@ -253,7 +253,7 @@ def test_the_null_world_claims_no_lean_across(roll_site, tmp_path):
 def test_a_ramp_leaning_across_is_found_on_the_overturning_moment_with_its_slope(roll_site, tmp_path):
     """A hand-built ramp leaning 0.3-1.1 degrees either way (a shim under one side). The runs of the test
     block end on the off-ramp, so only the on-ramp's slope is fitted; it is named first on Mx, judged as
-    fitted on Fy, and the extended model carries it."""
+    fitted on Fz and Fy, and the extended model carries it."""
     rng = np.random.default_rng(11)
     slope = float(rng.uniform(5.0, 20.0) * rng.choice([-1.0, 1.0]))
     rep = _diagnose(roll_site, _measured(roll_site, [{"name": "ramp_cross_slope", "slope_mm_per_m": slope}], tmp_path))
@@ -265,4 +265,5 @@ def test_a_ramp_leaning_across_is_found_on_the_overturning_moment_with_its_slope
     assert mx["error_after_pct"] < mx["error_before_pct"]
     assert first["region_error_after_pct"] < first["region_error_before_pct"]
     assert rep["extension"]["segment_cross_slope"]["on_ramp"] == pytest.approx([found * 1e-3] * 2)
-    assert all(not v["name"].startswith("segment_cross_slope") for v in rep["channels"]["fz_N"]["accepted"])
+    # Fitted on Mx first, the lean is judged as it is on Fz: its lift of the tread's edge is not a ramp profile.
+    assert all(v["name"] == "segment_cross_slope[ramp_plate]" for v in rep["channels"]["fz_N"]["accepted"])

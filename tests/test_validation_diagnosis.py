@@ -105,3 +105,12 @@ def test_the_roads_own_lean_across_is_measured_from_the_truth_and_scored_as_a_cr
     assert math.isclose(both.true_value, math.sqrt((15 ** 2 + 15 ** 2) / 2))
     flat = score_diagnosis({"macro": []}, {"macro": macro}, {"ramp_cross_slope": {"on_ramp": 1.0}})
     assert list(flat.verdict) == ["false claim"]
+
+
+def test_a_configured_lean_alone_is_scored_by_its_size_with_each_slope_and_its_sign():
+    macro = {"channels": {"mx_N_m": {"accepted": [
+        {**_verdict("segment_cross_slope[ramp_plate]"),
+         "physical": {"rms_mm_per_m": 11.0, "slopes_mm_per_m": {"on_ramp": -11.0}}}]}}}
+    row = score_diagnosis({"macro": [{"name": "ramp_cross_slope", "slope_mm_per_m": 12.0}]}, {"macro": macro}).iloc[0]
+    assert row.verdict == "found" and row.true_value == 12.0 and row.found_value == 11.0
+    assert "on_ramp -11 (true 12)" in row.note and "the sign is wrong on on_ramp" in row.note

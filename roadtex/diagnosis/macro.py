@@ -3,32 +3,33 @@
 Cases are the measured repeats (one per channel, :func:`roadtex.diagnosis.vehicle_cases.vehicle_case`),
 training or held out by repeat number. The candidates are model extensions
 (:mod:`roadtex.vehicle.extension`), linearised or, for the enveloping factor and
-the axle mode, quadratic between their probes: each has sensitivity runs, the
+the axle mode, quadratic between their probes, or, for the cross slope,
+interpolated over a grid of probes: each has sensitivity runs, the
 baseline re-simulated with one term perturbed by a known amount, and its
 fitted coefficients say how much of each perturbation the measurement asks
 for:
 
-========================== ============================================== ===============================
-candidate                  extension                                      sensitivity runs
-========================== ============================================== ===============================
-``baseline_refit``         tyre parameters scaled (mis-calibration)       one per parameter
-``surface_friction[<s>]``  one mu on surface ``s`` (paving to ramp plate) one, mu set to the probe value
-``segment_profile[<s>]``   half-sine height series on the segments of     one per term and segment
-                           surface ``s`` the pipeline modelled (ramps)
-``segment_cross_slope[<s>]`` one cross slope per segment of surface ``s``  one per probe slope and
-                           about the wheel's track (a modelled ramp       segment (a grid: the response
-                           leaning across)                                is far from linear)
-``sensor_gain``            the transducer reads ``g`` times the load      none
-``crosstalk[<source>]``    the transducer leaks ``k`` times another       none (the source's simulation)
-                           channel's load into this one
-``tyre_enveloping``        the belt's bending stiffness scaled (the tyre  two, the stiffness times and
-                           envelops short-wave road differently at the    divided by the probe factor
-                           same vertical stiffness)
-``axle_mode``              a structural mode of the axle: a modal mass    two per frequency of a grid
-                           on a spring to each hub                        (two probe masses)
-``wheel_runout``           the measured tyre out of round: its radius     two per wheel order (cos, sin),
-                           varies with the wheel angle (orders 1, 2)      rotated to each repeat's angle
-========================== ============================================== ===============================
+============================== ============================================== ===============================
+candidate                      extension                                      sensitivity runs
+============================== ============================================== ===============================
+``baseline_refit``             tyre parameters scaled (mis-calibration)       one per parameter
+``surface_friction[<s>]``      one mu on surface ``s`` (paving to ramp plate) one, mu set to the probe value
+``segment_profile[<s>]``       half-sine height series on the segments of     one per term and segment
+                               surface ``s`` the pipeline modelled (ramps)
+``segment_cross_slope[<s>]``   one cross slope per segment of surface ``s``   one per probe slope and
+                               about the wheel's track (a modelled ramp       segment (a grid: the response
+                               leaning across)                                is far from linear)
+``sensor_gain``                the transducer reads ``g`` times the load      none
+``crosstalk[<source>]``        the transducer leaks ``k`` times another       none (the source's simulation)
+                               channel's load into this one
+``tyre_enveloping``            the belt's bending stiffness scaled (the tyre  two, the stiffness times and
+                               envelops short-wave road differently at the    divided by the probe factor
+                               same vertical stiffness)
+``axle_mode``                  a structural mode of the axle: a modal mass    two per frequency of a grid
+                               on a spring to each hub                        (two probe masses)
+``wheel_runout``               the measured tyre out of round: its radius     two per wheel order (cos, sin),
+                               varies with the wheel angle (orders 1, 2)      rotated to each repeat's angle
+============================== ============================================== ===============================
 
 A sensitivity run's name says what it perturbs (:func:`sensitivity_runs`):
 ``tyre-<parameter>``, ``mu-<surface>``, ``h-<segment>-<k>``, ``env-up`` and ``env-down``,
@@ -87,7 +88,8 @@ ENVELOPING_RUNS = ("env-up", "env-down")
 #: Candidates fitted on the channel that sees heights and judged as they are on the others (one road, one tyre).
 _SHARED_PREFIXES = ("segment_profile[", "tyre_enveloping", "axle_mode", "wheel_runout")
 #: The cross slope is fitted on the channel that sees roll (``cross_slope_channel``, the overturning moment:
-#: the height under the track, which Fz sees, does not change) and judged as it is on the channels after it.
+#: the height under the track, which Fz sees, does not change), diagnosed first, and judged as it is on the
+#: channels after it.
 _CROSS_PREFIX = "segment_cross_slope["
 
 
@@ -423,6 +425,11 @@ class SegmentCrossSlope(Candidate):
         self.name, self.region = f"{_CROSS_PREFIX}{surface}]", surface
         self.segments = list(segments)
         self.nodes = np.array(sorted(probes + [0.0]))
+        names = [cross_slope_run("s", v) for v in probes]
+        if len(set(names)) != len(names):
+            raise ValueError(f"cross_slope_probes_mm_per_m: two slopes give one run name ({names}); make them "
+                             "differ in their first six digits")
+        self.scan_step = float(np.diff(self.nodes).min()) / self.SCAN_PER_INTERVAL
 
     def _responses(self, case, seg: str) -> np.ndarray:
         sens = case.meta["sensitivities"]
@@ -445,17 +452,20 @@ class SegmentCrossSlope(Candidate):
     def _best(self, target: np.ndarray, curve: PchipInterpolator) -> float:
         """The slope minimising ``|target - curve(t)|^2`` on the probed range: a scan, then a bounded refinement."""
         lo, hi = float(self.nodes[0]), float(self.nodes[-1])
-        step = float(np.diff(self.nodes).min()) / self.SCAN_PER_INTERVAL
+        step = self.scan_step
         grid = np.linspace(lo, hi, int(round((hi - lo) / step)) + 1)
 
         def sse(t):
             e = target - curve(t)
             return float(e @ e)
 
-        t0 = float(grid[np.argmin([sse(t) for t in grid])])
+        values = np.array([sse(t) for t in grid])
+        # Ties (a segment the runs cannot tell apart) go to the slope nearest zero, not to an end of the grid.
+        best = np.flatnonzero(values <= values.min() * (1 + 1e-12) + 1e-300)
+        t0 = float(grid[best[np.argmin(np.abs(grid[best]))]])
         res = minimize_scalar(sse, bounds=(max(lo, t0 - step), min(hi, t0 + step)), method="bounded",
                               options={"xatol": 1e-6 * (hi - lo)})
-        return float(res.x) if res.fun <= sse(t0) else t0
+        return float(res.x) if res.fun < sse(t0) else t0
 
     def fit(self, cases):
         resid, resp = [], {s: [] for s in self.segments}
@@ -480,7 +490,8 @@ class SegmentCrossSlope(Candidate):
         for s in self.segments:
             jac = curves[s](t[s], 1)
             jj = float(jac @ jac)
-            var = float(e @ e) / max(r.size - 1, 1) / jj * _correlation_inflation(e, jac) if jj > 0 else math.inf
+            dof = max(r.size - len(self.segments), 1)
+            var = float(e @ e) / dof / jj * _correlation_inflation(e, jac) if jj > 0 else math.inf
             out[f"xs-{s}"], out[f"xs-{s}_se"] = float(t[s]), math.sqrt(var)
         return out
 
@@ -495,12 +506,16 @@ class SegmentCrossSlope(Candidate):
         return out
 
     def check(self, cases, params):
-        lo, hi = self.nodes[0], self.nodes[-1]
+        blind = [s for s in self.segments if not math.isfinite(params[f"xs-{s}_se"])]
+        if blind:
+            return f"the runs do not respond to the cross slope of {', '.join(blind)}: not identifiable"
+        # Within one scan step of an end counts as at it: the scan could not see past it.
+        lo, hi = self.nodes[0] + self.scan_step, self.nodes[-1] - self.scan_step
         edge = [f"{s} {params[f'xs-{s}']:.3g}" for s in self.segments
                 if not lo < params[f"xs-{s}"] < hi]
         if edge:
-            return (f"unphysical: cross slope at an end of the probed range [{lo:g}, {hi:g}] mm/m ({', '.join(edge)}): "
-                    "the response beyond it is unknown")
+            return (f"unphysical: cross slope at an end of the probed range [{self.nodes[0]:g}, {self.nodes[-1]:g}] "
+                    f"mm/m ({', '.join(edge)}): the response beyond it is unknown")
         return None
 
     def reach(self, cases, params):
@@ -865,7 +880,7 @@ def _covered(cases, segments, cfg):
     it does not.
 
     A run that ends part-way down a ramp leaves the half-sine terms of that
-    ramp (and its end's slope) without the data that tells them apart: their fit is noise.
+    ramp (and its cross slope) without the data that tells them apart: their fit is noise.
     """
     lo = max(float(c.meta["distance_m"][0]) for c in cases)
     hi = min(float(c.meta["distance_m"][-1]) for c in cases)
@@ -912,7 +927,7 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
         accepted leaks (target -> {source: coefficient}); ``training_repeats``,
         ``profile_channel`` and ``cross_slope_channel`` (None without a
         cross-slope candidate) as configured; ``uncovered_segments``:
-        modelled segments the runs do not cover whole (no profile candidate).
+        modelled segments the runs do not cover whole (no profile or cross-slope candidate).
     """
     runs = sensitivity_runs(cfg, segments)
     missing = set(runs) - set(sensitivities)
@@ -926,10 +941,11 @@ def run_macro_diagnosis(measured, baseline, sensitivities: Mapping[str, pd.DataF
     for channel in channels:
         if channel not in CHANNELS:
             raise ValueError(f"diagnosis.macro.channels: {channel!r} is not one of {CHANNELS}")
-    # The channel that sees heights goes first: a road profile or a tyre re-fit is fitted there
-    # and judged on the other channels as it is (one road, one tyre); the channel that sees roll
-    # next, where the cross slope is fitted.
-    first = [pc] + ([xc] if xc != pc else [])
+    # The channel that sees roll goes first, where the cross slope is fitted: a lean also moves the
+    # tread's edges up and down, which the profile on Fz would otherwise take for waviness. Then the
+    # channel that sees heights: a road profile or a tyre re-fit is fitted there. Each is judged on
+    # the channels after it as it is (one road, one tyre).
+    first = ([xc] if xc and xc != pc else []) + [pc]
     order = [c for c in first if c in channels] + [c for c in channels if c not in first]
     fitted = {}
     results = {}

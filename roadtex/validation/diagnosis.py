@@ -118,6 +118,17 @@ def _unobservable(verdicts: list[dict]) -> str | None:
             f"by at most {reach:.2g} points")
 
 
+def _slopes_note(effect: Mapping, verdict: Mapping) -> str | None:
+    """Each fitted segment's slope against the true one, mm per m (the rms alone hides a sign)."""
+    found = (verdict.get("physical") or {}).get("slopes_mm_per_m") or {}
+    true = effect.get("slopes_mm_per_m") or {k: float(effect["slope_mm_per_m"]) for k in found}
+    if not found:
+        return None
+    parts = [f"{k} {v:.3g} (true {true[k]:.3g})" if k in true else f"{k} {v:.3g}" for k, v in found.items()]
+    wrong = [k for k, v in found.items() if k in true and v * true[k] < 0]
+    return "slopes: " + ", ".join(parts) + (f"; the sign is wrong on {', '.join(wrong)}" if wrong else "")
+
+
 def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments: Sequence[Mapping],
                             surfaces: Sequence[str], track_y_m: float, half_band_m: float = 0.1,
                             model_tilt_y: float = 0.0) -> dict[str, float]:
@@ -158,8 +169,12 @@ def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments:
 
 
 def _with_road(effects: Mapping, road: Mapping | None) -> dict:
-    """The macro effects with the road's own cross-slope difference folded into ``ramp_cross_slope``."""
+    """The macro effects with the road's own cross-slope difference folded into ``ramp_cross_slope``
+    (a configured lean alone: its size, ``|slope_mm_per_m|``, as the rms)."""
     out = {k: list(v or []) for k, v in effects.items()}
+    out["macro"] = [{**e, "rms_mm_per_m": abs(float(e["slope_mm_per_m"]))}
+                    if e.get("name") == "ramp_cross_slope" and "rms_mm_per_m" not in e else e
+                    for e in out.get("macro", [])]
     slopes = dict((road or {}).get("ramp_cross_slope") or {})
     if not slopes:
         return out
@@ -225,6 +240,8 @@ def score_diagnosis(effects: Mapping, reports: Mapping[str, Mapping | None],
                     true, note = abs(true), "size only: the residual does not tell which edge"
                 elif name in SIZE_ONLY and signed:
                     note = f"sign from the {v['params']['sign_from']}"
+                if name == "ramp_cross_slope":
+                    note = _slopes_note(e, v)
                 rows.append({"stage": stage, "channel": ch, "effect": name, "candidate": v["name"],
                              "verdict": "found", "round": v["round"], "true_value": true,
                              "found_value": _found(v, found_key), "note": note})

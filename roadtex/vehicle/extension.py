@@ -17,9 +17,10 @@ A :class:`ModelExtension` is a small, serialisable change of one run's model
   segment's start to its end and turning the road about the wheel's track
   (the height under the track is kept): a modelled ramp that leans across.
   The modelled plate's cross slope is its edges' (lane by lane), so a
-  misplaced edge tilts it all the way, most at that edge; the terms need not
-  vanish at the ends (a fitted end slope leaves a step across against the
-  neighbour, which the neighbour's own mis-measurement makes too);
+  misplaced edge tilts it all the way, most at that edge; the slopes need not
+  vanish at the ends (a slope there leaves a step across against the
+  neighbour, as a plate laid tilted against a level block has; the
+  diagnosis fits one slope per segment, ``s_0 = s_1``);
 - ``wheel_runout``: a radial run-out of the measured wheel's tyre,
   ``[[a_1, b_1], [a_2, b_2], ...]`` m by wheel order against the wheel
   angle the encoder reads (:mod:`roadtex.vehicle.runout`);
@@ -50,8 +51,8 @@ __all__ = ["ENVELOPING_PARAMETER", "MAX_CROSS_SLOPE", "MAX_HARMONIC_M", "ModelEx
 #: A sanity limit on one half-sine term (the diagnosis's own, configured limit is tighter:
 #: diagnosis.macro.profile_max_amplitude_mm, at most 50 mm in the schema).
 MAX_HARMONIC_M = 0.05
-#: A sanity limit on a segment's cross slope, m per m (the diagnosis's own limit is
-#: diagnosis.macro.cross_slope_max_mm_per_m).
+#: A sanity limit on a segment's cross slope, m per m (the diagnosis's own limit is the ends of its
+#: probe grid, diagnosis.macro.cross_slope_probes_mm_per_m).
 MAX_CROSS_SLOPE = 0.2
 #: The tyre parameter that sets how the belt envelops short-wave road at a calibrated vertical stiffness:
 #: the belt's bending stiffness (with the foundation it sets the bending length (4 EI / k_f)^(1/4)).

@@ -676,14 +676,14 @@ properties:
             items: {type: string}
             default: [ramp_plate]
             description: "Surfaces whose segments get a cross-slope candidate (a modelled ramp leaning across: one slope per segment about the wheel's track): one sensitivity run per probe slope and segment (xs-<segment>-p<slope>, xs-<segment>-m<slope>). Empty: no cross-slope candidate."
-          cross_slope_channel: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m], default: mx_N_m, description: "The channel the cross slope is fitted on and the extended model takes it from (the one that sees roll: the height under the track does not change); judged as fitted on the channels diagnosed after it. Diagnosed right after profile_channel; must be one of channels for the candidate to run."}
+          cross_slope_channel: {enum: [fx_N, fy_N, fz_N, mx_N_m, my_N_m, mz_N_m], default: mx_N_m, description: "The channel the cross slope is fitted on and the extended model takes it from (the one that sees roll: the height under the track does not change); diagnosed first (before profile_channel: a lean also moves the tread's edges up and down, which a profile fitted on Fz would take for waviness) and judged as fitted on the other channels. Must be one of channels for the candidate to run."}
           cross_slope_probes_mm_per_m:
             type: array
             items: {type: number, exclusiveMinimum: -200, exclusiveMaximum: 200, not: {const: 0}}
             uniqueItems: true
             minItems: 2
             default: [-60, -40, -20, -10, 10, 20, 40, 60]
-            description: "Cross slopes of a segment's sensitivity runs, mm per m, of both signs: the response is interpolated linearly between them and zero (it is far from linear: on the test block the overturning moment per mm/m at 30 is half what it is at 10), and a fit at either end of the grid is rejected (the response beyond is unknown)."
+            description: "Cross slopes of a segment's sensitivity runs, mm per m, of both signs: the response is interpolated between them and zero by a shape-preserving cubic (PCHIP, sample by sample; it is far from linear: on the test block the overturning moment per mm/m at 30 is half what it is at 10), and a fit at either end of the grid is rejected (the response beyond is unknown)."
           runout_orders:
             type: array
             items: {type: integer, minimum: 1, maximum: 8}
