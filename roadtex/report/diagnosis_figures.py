@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -33,9 +34,14 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     ax.bar(pos - 0.2, before, 0.4, label="baseline")
     ax.bar(pos + 0.2, after, 0.4, label="with the accepted causes (linearised)")
     for k, c in enumerate(channels):
-        names = ", ".join(v["name"] for v in report["channels"][c]["accepted"]) or "none"
-        ax.text(k, max(before[k], after[k]), names, ha="center", va="bottom", fontsize=7, rotation=0, wrap=True)
+        # One cause per line: neighbouring channels' lists would run into each other.
+        names = "\n".join(v["name"] for v in report["channels"][c]["accepted"]) or "none"
+        ax.text(k, max(before[k], after[k]), names, ha="center", va="bottom", fontsize=6, rotation=0)
     ax.set_xticks(pos, channels)
+    # Room above the tallest bar for its causes, one per line.
+    lines = max(len(report["channels"][c]["accepted"]) or 1 for c in channels)
+    top = np.nanmax(np.r_[before, after]) if np.isfinite(np.r_[before, after]).any() else 1.0
+    ax.set_ylim(0, top * (1.12 + 0.08 * lines))
     ax.set_ylabel("held-out Eq. 22 error, %")
     ax.set_title("Macro diagnosis: held-out error per channel and the causes accepted")
     ax.legend(fontsize=8)
@@ -123,7 +129,7 @@ def verdict_panel(ax, rounds: Sequence[Mapping], accepted: Sequence[Mapping], ti
     ax.axvline(0, color="0.3", lw=0.6)
     ax.set_xlabel("held-out gain, Eq. 22 points (bar: mean, whisker: 2 standard errors, red diamond: reach)")
     found = ", ".join(f"round {v['round']}: {v['name']}" for v in accepted) or "none"
-    ax.set_title(f"{title} (accepted: {found})", fontsize=9)
+    ax.set_title(textwrap.fill(f"{title} (accepted: {found})", 110), fontsize=9)
     ax.grid(axis="x", alpha=0.3)
 
 
@@ -193,7 +199,6 @@ def causes_figure(causes: Sequence[tuple[str, Mapping]], path, title: str) -> Pa
     ``causes`` pairs a label (the channel, or ``""``) with an accepted verdict carrying
     ``evidence`` (:func:`roadtex.diagnosis.engine.cause_evidence`). With none, one panel says so.
     """
-    import textwrap
 
     import matplotlib
 
