@@ -34,14 +34,14 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     ax.bar(pos - 0.2, before, 0.4, label="baseline")
     ax.bar(pos + 0.2, after, 0.4, label="with the accepted causes (linearised)")
     for k, c in enumerate(channels):
-        # One cause per line: neighbouring channels' lists would run into each other.
+        # Upright, one cause per line: side by side, neighbouring channels' lists would run into each other.
         names = "\n".join(v["name"] for v in report["channels"][c]["accepted"]) or "none"
-        ax.text(k, max(before[k], after[k]), names, ha="center", va="bottom", fontsize=6, rotation=0)
+        ax.text(k, max(before[k], after[k]), names, ha="center", va="bottom", fontsize=6, rotation=90,
+                linespacing=1.1)
     ax.set_xticks(pos, channels)
-    # Room above the tallest bar for its causes, one per line.
-    lines = max(len(report["channels"][c]["accepted"]) or 1 for c in channels)
+    # Room above the tallest bar for its causes (upright: about 30 characters tall).
     top = np.nanmax(np.r_[before, after]) if np.isfinite(np.r_[before, after]).any() else 1.0
-    ax.set_ylim(0, top * (1.12 + 0.08 * lines))
+    ax.set_ylim(0, top * 1.9)
     ax.set_ylabel("held-out Eq. 22 error, %")
     ax.set_title("Macro diagnosis: held-out error per channel and the causes accepted")
     ax.legend(fontsize=8)
