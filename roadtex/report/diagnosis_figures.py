@@ -41,7 +41,7 @@ def macro_figure(report: Mapping, measured: list, baseline: tuple, extended: tup
     ax.set_xticks(pos, channels)
     # Room above the tallest bar for its causes (upright: about 30 characters tall).
     top = np.nanmax(np.r_[before, after]) if np.isfinite(np.r_[before, after]).any() else 1.0
-    ax.set_ylim(0, top * 1.9)
+    ax.set_ylim(0, top * 2.3)
     ax.set_ylabel("held-out Eq. 22 error, %")
     ax.set_title("Macro diagnosis: held-out error per channel and the causes accepted")
     ax.legend(fontsize=8)
