@@ -128,7 +128,7 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
-    slope_surfaces = cfg.get("cross_slope_surfaces") or [] if _cross_slope_on(cfg) else []
+    slope_surfaces = (cfg.get("cross_slope_surfaces") or []) if _cross_slope_on(cfg) else []
     for surface in slope_surfaces:
         if surface not in surfaces:
             raise ValueError(f"diagnosis.macro.cross_slope_surfaces: {surface!r} is not a surface of the trailer "
