@@ -117,10 +117,13 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
     for param, factor in cfg["tyre_sensitivities"].items():
         out[f"tyre-{param}"] = {"tyre_factors": {param: float(factor)}}
     surfaces = {s["surface"] for s in segments}
+    slope_surfaces = (cfg.get("cross_slope_surfaces") or []) if _cross_slope_on(cfg) else []
+    for key, named in (("friction_surfaces", cfg["friction_surfaces"]), ("cross_slope_surfaces", slope_surfaces)):
+        for surface in named:
+            if surface not in surfaces:
+                raise ValueError(f"diagnosis.macro.{key}: {surface!r} is not a surface of the trailer "
+                                 f"section (surfaces: {sorted(surfaces)})")
     for surface in cfg["friction_surfaces"]:
-        if surface not in surfaces:
-            raise ValueError(f"diagnosis.macro.friction_surfaces: {surface!r} is not a surface of the trailer "
-                             f"section (surfaces: {sorted(surfaces)})")
         out[f"mu-{surface}"] = {"surface_mu": {surface: float(cfg["friction_probe_mu"])}}
     probe = float(cfg["profile_probe_mm"]) * 1e-3
     for seg in _profile_segments(cfg, segments):
@@ -128,11 +131,6 @@ def sensitivity_runs(cfg: Mapping, segments: Sequence[Mapping], trailer: Mapping
             a = [0.0] * int(cfg["profile_terms"])
             a[k - 1] = probe
             out[f"h-{seg['name']}-{k}"] = {"segment_harmonics": {seg["name"]: a}}
-    slope_surfaces = (cfg.get("cross_slope_surfaces") or []) if _cross_slope_on(cfg) else []
-    for surface in slope_surfaces:
-        if surface not in surfaces:
-            raise ValueError(f"diagnosis.macro.cross_slope_surfaces: {surface!r} is not a surface of the trailer "
-                             f"section (surfaces: {sorted(surfaces)})")
     for seg in _cross_slope_segments(cfg, segments):
         for slope in cfg["cross_slope_probes_mm_per_m"]:
             out[cross_slope_run(seg["name"], slope)] = {"segment_cross_slope": {seg["name"]: [float(slope) * 1e-3] * 2}}
@@ -1028,10 +1026,10 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                     best_mu[surface] = (rank, phys["mu"], v)
                 else:
                     v["used_in_extension"] = False
-            elif name.startswith(_CROSS_PREFIX) and channel == _fitted_on(name, cfg):
-                ext["segment_cross_slope"].update(phys["slopes_m_per_m"])
-            elif channel == cfg["profile_channel"] and not name.startswith(_CROSS_PREFIX):
-                if name == "baseline_refit":
+            elif channel == (_fitted_on(name, cfg) or cfg["profile_channel"]):
+                if name.startswith(_CROSS_PREFIX):
+                    ext["segment_cross_slope"].update(phys["slopes_m_per_m"])
+                elif name == "baseline_refit":
                     ext["tyre_factors"].update({k: d["factor"] for k, d in phys.items()})
                 elif name == "tyre_enveloping":
                     ext["tyre_factors"][phys["parameter"]] = phys["factor"]
@@ -1043,7 +1041,7 @@ def extended_model(channels: Mapping[str, Mapping], cfg: Mapping) -> tuple[dict,
                 elif name.startswith("segment_profile["):
                     ext["segment_harmonics"].update(phys["coefficients_m"])
             else:
-                # Geometry and the tyre come from the channel that sees heights; here only evidence.
+                # Geometry and the tyre come from the channel each is fitted on; here only evidence.
                 v["used_in_extension"] = False
     ext["surface_mu"] = {s: mu for s, (_, mu, _) in best_mu.items()}
     return (ext, *_sensor_corrections(channels))

@@ -30,9 +30,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import ndimage
-
 from roadtex.surface.grid import RoadGrid
+from roadtex.validation.stereo import height_sampler
 
 __all__ = ["COLUMNS", "INHERENT", "MIN_ROAD_CROSS_SLOPE_MM_PER_M", "NAMING", "SIZE_ONLY", "cross_slope_differences",
            "score_diagnosis"]
@@ -143,6 +142,7 @@ def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments:
     (``run.json`` ``levelling.slope_y``).
     """
     out = {}
+    truth_height = height_sampler(true_grid)
     cols = np.abs(model_grid.y - float(track_y_m)) <= float(half_band_m)
     y = model_grid.y[cols]
     for seg in segments:
@@ -152,9 +152,7 @@ def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments:
         if rows.sum() < 2 or cols.sum() < 3:
             continue
         X, Y = np.meshgrid(model_grid.x[rows], y, indexing="ij")
-        zt = ndimage.map_coordinates(true_grid.z, [(X - true_grid.x0) / true_grid.dx, (Y - true_grid.y0) / true_grid.dy],
-                                     order=1, mode="nearest")
-        d = zt - (model_grid.z[rows][:, cols] - float(model_tilt_y) * Y)
+        d = truth_height(X, Y) - (model_grid.z[rows][:, cols] - float(model_tilt_y) * Y)
         ok = np.isfinite(d)
         num = den = 0.0
         for drow, okrow, yrow in zip(d, ok, Y):

@@ -47,7 +47,8 @@ def _rotation(rx, ry, rz):
             @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]]))
 
 
-def _sampler(truth: RoadGrid):
+def height_sampler(truth: RoadGrid):
+    """``h(x, y)``: the grid's height, bilinear, held at the border beyond it (holes take the mean)."""
     z = np.where(np.isfinite(truth.z), truth.z, np.nanmean(truth.z))
 
     def h(x, y):
@@ -101,7 +102,7 @@ def _align(measured: RoadGrid, truth: RoadGrid, mask, params) -> np.ndarray:
     xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
     use = np.isfinite(measured.z) & ~measured.modelled if mask is None else mask & np.isfinite(measured.z)
     p = np.column_stack([xx[use], yy[use], measured.z[use]])
-    h = _sampler(truth)
+    h = height_sampler(truth)
     gx_grid, gy_grid = np.gradient(np.where(np.isfinite(truth.z), truth.z, np.nanmean(truth.z)), truth.dx, truth.dy)
     params = params.copy()
     if not params.any():
@@ -131,7 +132,7 @@ def _aligned_errors(measured: RoadGrid, truth: RoadGrid, truth_labels: np.ndarra
     """Aligned node positions, height errors and true labels of a measured grid under transform ``t``."""
     xx, yy = np.meshgrid(measured.x, measured.y, indexing="ij")
     p = np.column_stack([xx.ravel(), yy.ravel(), measured.z.ravel()]) @ t[:3, :3].T + t[:3, 3]
-    h = _sampler(truth)
+    h = height_sampler(truth)
     err = (p[:, 2] - h(p[:, 0], p[:, 1])).reshape(measured.shape)
     coords = np.stack([(p[:, 0] - truth.x0) / truth.dx, (p[:, 1] - truth.y0) / truth.dy])
     lab = ndimage.map_coordinates(truth_labels.astype(float), coords, order=0, mode="nearest").reshape(measured.shape)
