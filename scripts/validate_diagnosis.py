@@ -5,9 +5,8 @@ import json
 import yaml
 
 from roadtex.logs import log_to
-from roadtex.surface.grid import load_npz
 from roadtex.tables.markdown import write_table
-from roadtex.validation.diagnosis import cross_slope_differences, score_diagnosis
+from roadtex.validation.diagnosis import road_differences, score_diagnosis
 from roadtex.vehicle.tyre import TyreParams
 
 TITLE = "Diagnosis against the measured world's hidden effects (generated campaign only)"
@@ -24,14 +23,11 @@ with log_to(snakemake.log[0]) as log:
     reports = {k: (json.load(open(inp[k])) if inp.get(k) else None) for k in ("macro", "micro")}
     road = None
     if reports["macro"] and reports["macro"].get("cross_slope_channel"):
-        meta, p = json.load(open(inp.baseline_meta)), snakemake.params
-        tilt = (meta.get("levelling") or {}).get("slope_y", 0.0)
-        # Over the tread's width (what the tyre stands on), on the segments the diagnosis could fit.
-        half = 0.5 * TyreParams.from_config({**p.tyre, "resolution": p.tyre_resolution}).tread_width_m
-        fitted = [s for s in meta["segments"] if s["name"] not in reports["macro"]["uncovered_segments"]]
-        road = {"ramp_cross_slope": cross_slope_differences(load_npz(inp.truth_surface), load_npz(inp.road_grid),
-                                                            fitted, p.cross_slope_surfaces, meta["track_y_m"],
-                                                            half, model_tilt_y=tilt)}
+        p = snakemake.params
+        # Over the tread's width about the track: what the tyre stands on.
+        tread = TyreParams.from_config({**p.tyre, "resolution": p.tyre_resolution}).tread_width_m
+        road = road_differences(inp.truth_surface, inp.road_grid, inp.baseline, reports["macro"],
+                                p.cross_slope_surfaces, 0.5 * tread)
         log.info("the road's modelled ramps lack a cross slope of %s mm/m", road["ramp_cross_slope"])
     table = score_diagnosis(effects, reports, road)
     for _, r in table.iterrows():

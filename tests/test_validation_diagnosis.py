@@ -114,3 +114,29 @@ def test_a_configured_lean_alone_is_scored_by_its_size_with_each_slope_and_its_s
     row = score_diagnosis({"macro": [{"name": "ramp_cross_slope", "slope_mm_per_m": 12.0}]}, {"macro": macro}).iloc[0]
     assert row.verdict == "found" and row.true_value == 12.0 and row.found_value == 11.0
     assert "on_ramp -11 (true 12)" in row.note and "the sign is wrong on on_ramp" in row.note
+
+
+def test_the_road_difference_reads_its_files_and_names_a_run_without_its_track(tmp_path):
+    import numpy as np
+
+    from roadtex.errors import InputError
+    from roadtex.surface.grid import RoadGrid, save_npz
+    from roadtex.validation.diagnosis import road_differences
+    from tests.test_vehicle_tables import make_run, write_run
+
+    series, meta = make_run("trailer", 1, 5, "standard", length_m=1.0)
+    meta["segments"] = [{"name": "floor", "surface": "floor", "x_start_m": 0.0, "x_end_m": 0.3},
+                        {"name": "on_ramp", "surface": "ramp_plate", "x_start_m": 0.3, "x_end_m": 0.7},
+                        {"name": "off_ramp", "surface": "ramp_plate", "x_start_m": 0.7, "x_end_m": 1.0}]
+    x, y = np.arange(0.0, 1.0, 1e-3), np.arange(-0.2, 0.2001, 1e-3)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    save_npz(RoadGrid(0.0 * X, 1e-3, 1e-3, 0.0, -0.2), tmp_path / "truth.npz")
+    save_npz(RoadGrid(np.where(X < 0.7, 0.01, 0.0) * Y, 1e-3, 1e-3, 0.0, -0.2), tmp_path / "grid.npz")
+    paths = write_run(tmp_path, series, {**meta, "track_y_m": 0.0, "levelling": None})
+    d = road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", paths, {"uncovered_segments": ["off_ramp"]},
+                         ["ramp_plate"], 0.1)
+    # The off-ramp the runs did not cover is left out; the on-ramp lacks -10 mm/m.
+    assert d == {"ramp_cross_slope": {"on_ramp": pytest.approx(-10.0, abs=1e-6)}}
+    bad = write_run(tmp_path, series, meta, "notrack")
+    with pytest.raises(InputError, match="notrack.json: track_y_m"):
+        road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", bad, {}, ["ramp_plate"], 0.1)

@@ -30,11 +30,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from roadtex.surface.grid import RoadGrid
+from roadtex.errors import InputError
+from roadtex.surface.grid import RoadGrid, load_npz
+from roadtex.tables.vehicle_tables import load_run
 from roadtex.validation.stereo import height_sampler
 
 __all__ = ["COLUMNS", "INHERENT", "MIN_ROAD_CROSS_SLOPE_MM_PER_M", "NAMING", "SIZE_ONLY", "cross_slope_differences",
-           "score_diagnosis"]
+           "road_differences", "score_diagnosis"]
 
 #: Effect -> (stage, candidate name or a prefix ending in "[", true parameter key, found parameter key).
 NAMING = {
@@ -164,6 +166,32 @@ def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments:
         if den > 0:
             out[seg["name"]] = num / den * 1e3
     return out
+
+
+def road_differences(truth_path, grid_path, baseline_paths, report: Mapping, surfaces: Sequence[str],
+                     half_band_m: float) -> dict:
+    """``{"ramp_cross_slope": segment -> mm per m}`` for :func:`score_diagnosis`, from the files.
+
+    ``truth_path``: the section's true surface (``truth/surfaces/<section>.npz``);
+    ``grid_path``: the road grid the diagnosed run drove; ``baseline_paths``:
+    that run's series and ``run.json`` (its track, segments and levelling);
+    ``report``: the macro diagnosis report (its uncovered segments are left
+    out: the diagnosis could not fit them).
+
+    Raises
+    ------
+    InputError
+        For a file that is not what it should be, naming it and the field.
+    """
+    _, meta = load_run(*baseline_paths)
+    track = meta.get("track_y_m")
+    if not isinstance(track, (int, float)):
+        raise InputError(baseline_paths[1], "track_y_m", f"the run's lateral track in m, got {track!r}")
+    tilt = (meta.get("levelling") or {}).get("slope_y", 0.0)
+    uncovered = set(report.get("uncovered_segments") or [])
+    fitted = [s for s in meta["segments"] if s["name"] not in uncovered]
+    return {"ramp_cross_slope": cross_slope_differences(load_npz(truth_path), load_npz(grid_path), fitted, surfaces,
+                                                        float(track), half_band_m, model_tilt_y=float(tilt))}
 
 
 def _with_road(effects: Mapping, road: Mapping | None) -> dict:
