@@ -735,3 +735,23 @@ def test_a_segment_the_runs_do_not_see_gets_no_slope():
     assert np.isnan(pred[5]) and np.isfinite(pred[6])
     with pytest.raises(ValueError, match="one run name"):
         SegmentCrossSlope("ramp_plate", ["on_ramp"], [-10, 10, 10.0000001])
+
+
+def test_the_measured_worlds_ramps_lean_about_the_road_centre_line_and_the_rest_is_untouched():
+    from types import SimpleNamespace
+
+    from roadtex.site.instruments import trailer_runs as tr
+    from roadtex.vehicle.road_surface import RoadSurface
+
+    z = np.random.default_rng(0).normal(0, 1e-3, (2401, 41))
+    grid = RoadGrid(z, 1e-3, 0.01, 0.0, -0.2)
+    segs = [SimpleNamespace(name=s["name"], surface=s["surface"], x_start_m=s["x_start_m"], x_end_m=s["x_end_m"])
+            for s in SEGMENTS]
+    world = SimpleNamespace(left_road=RoadSurface(grid, mu=1.0), segments=segs)
+    rec = tr.EFFECTS["ramp_cross_slope"](world, {"slope_mm_per_m": -15.0}, np.random.default_rng(0))
+    dz = world.left_road.grid.z - z
+    on_ramp = ((grid.x >= 0.3) & (grid.x < 0.7)) | ((grid.x >= 1.7) & (grid.x < 2.1))
+    np.testing.assert_allclose(dz[on_ramp], np.broadcast_to(-0.015 * grid.y, dz[on_ramp].shape), atol=1e-15)
+    assert np.all(dz[~on_ramp] == 0) and rec["centre_y_m"] == pytest.approx(0.0)
+    with pytest.raises(ValueError, match="ramp_cross_slope"):
+        tr.EFFECTS["ramp_cross_slope"](world, {"slope_mm_per_m": 150.0}, np.random.default_rng(0))
