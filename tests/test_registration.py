@@ -159,3 +159,40 @@ def test_dense_refinement_on_level_points_ignores_view_dependent_flank_errors():
 
     assert pitch_after(None) > 5 * pitch_after(5.0)
     assert pitch_after(5.0) < 2e-5
+
+
+def _crowned_edge_ramp():
+    """A floor, an unmeasured ramp and a block whose edge crowns rise across the road.
+
+    The block's edge levels are a level 40 mm plane plus one sett's crown of 6 mm
+    over y 0.05-0.15 (half the road's width): a stiff plate rests on a straight
+    line across them, not on each lane's own level.
+    """
+    dx = 0.001
+    x = np.arange(0, 1.0, dx)
+    y = np.arange(-0.2, 0.2, dx)
+    z = np.tile(np.interp(x, [0, 0.3, 0.6, 1.0], [0.0, 0.0, 0.04, 0.04])[:, None], (1, y.size))
+    crown = 0.006 * np.clip(1 - np.abs(y - 0.1) / 0.05, 0, 1)
+    z[x >= 0.6] += crown[None, :]
+    z[(x >= 0.3) & (x < 0.6)] = np.nan
+    segments = [{"name": "approach", "x_start_m": 0.0, "x_end_m": 0.3, "surface": "floor"},
+                {"name": "on_ramp", "x_start_m": 0.3, "x_end_m": 0.6, "surface": "ramp_plate"},
+                {"name": "block", "x_start_m": 0.6, "x_end_m": 1.0, "surface": "granite_paving_replica"}]
+    return RoadGrid(z, dx, dx, 0.0, -0.2), segments, x, y, crown
+
+
+def test_ruled_ramp_plate_is_straight_across_where_lanes_copy_the_edge_crowns():
+    g, segments, x, y, crown = _crowned_edge_ramp()
+    ruled, rep = complete_ramps(g, segments, RampModel(plate="ruled"))
+    lanes, _ = complete_ramps(g, segments, RampModel(plate="lanes"))
+    top = np.searchsorted(x, 0.6) - 1  # the plate's last row, at the block's edge
+    # Each lane's plate ends at its own edge level: the crown runs down the whole plate.
+    np.testing.assert_allclose(lanes.z[top], 0.04 + crown, atol=3e-4)
+    # The ruled plate's top edge is the least-squares line through the edge levels.
+    slope, offset = np.polyfit(y, 0.04 + crown, 1)
+    np.testing.assert_allclose(ruled.z[top], offset + slope * y, atol=3e-4)
+    assert np.ptp(np.diff(ruled.z[top])) < 1e-9  # straight across
+    floor_slope, block_slope = rep[0]["edge_cross_slope_mm_per_m"]
+    assert abs(floor_slope) < 1e-6 and block_slope == pytest.approx(slope * 1e3, rel=1e-3)
+    with pytest.raises(ValueError, match="plate"):
+        RampModel(plate="bent")

@@ -61,6 +61,9 @@ def test_artefacts(generated):
     tb = json.loads((r / "stereo" / "trailer_block" / "report.json").read_text())
     assert [x["segment"] for x in tb["ramps"]] == ["on_ramp", "off_ramp"]
     assert all(x["modelled_entirely"] for x in tb["ramps"])
+    # the block and the exit floor, each after a dead-reckoned ramp, were tied to the layout's rises
+    tied = [t for t in tb["profile_tie"] if t["applied"]]
+    assert tied and all(abs(t["heave_mm"]) < 50 and t["points"] >= 2000 for t in tied)
     assert load_npz(r / "road" / "trailer_block" / "grid_1mm.npz").modelled_fraction > 0.2
     assert load_npz(r / "road" / "qc_track" / "grid_1mm.npz").modelled_fraction == 0
     acc = pd.read_csv(r / "tables" / "measurement_accuracy.csv").set_index("section")

@@ -3,7 +3,8 @@
 Per pair: rectify, correlate (subset DIC), triangulate into the left camera's
 frame. Per section: register successive pairs by tracked image features and
 a rigid fit, chain the transforms into poses, level the chain into a road
-frame (z up, x along travel, origin from odometry), merge the clouds and
+frame (z up, x along travel, origin from odometry), tie the pairs after a
+dead-reckoned gap to the layout's known profile, merge the clouds and
 interpolate them onto the grid by capped inverse-distance weighting, then
 complete the ramps the rig could not see from their known geometry.
 """
@@ -25,6 +26,7 @@ from roadtex.stereo import triangulate as tri
 from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
 from roadtex.stereo.flatness import DisparityBias
 from roadtex.stereo.images import load_gray, load_pair
+from roadtex.stereo.profile_tie import ProfileTie, tie_to_known_profile
 from roadtex.stereo.interpolate import grid_from_points
 from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, refine_out_of_plane, road_frame
 from roadtex.surface.grid import RoadGrid
@@ -291,8 +293,13 @@ def rig_centre_in_left(calib: StereoCalibration) -> np.ndarray:
 
 
 def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: np.ndarray, section: dict,
-               params: dict, ramp: RampModel, rig_centre: np.ndarray) -> tuple[RoadGrid, pd.DataFrame, dict]:
+               params: dict, ramp: RampModel, rig_centre: np.ndarray, link_methods: list[str] | None = None,
+               tie: ProfileTie | None = None) -> tuple[RoadGrid, pd.DataFrame, dict]:
     """Merge registered clouds into a levelled 1 mm road grid with modelled ramps.
+
+    With ``link_methods`` (how each pair was registered to the one before it)
+    and ``tie``, the pairs after a dead-reckoned gap are tied to the section's
+    known profile first (:func:`roadtex.stereo.profile_tie.tie_to_known_profile`).
 
     Returns
     -------
@@ -312,6 +319,10 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
         raise InputError(section.get("name", "section"), "clouds", "no pair of the run has correlated points")
     t_road = road_frame(apply(poses[first], clouds[first].points), centres, float(odometry_m[0]))
     world = [t_road @ p for p in poses]
+    tie_report = []
+    if tie is not None and link_methods is not None:
+        world, tie_report = tie_to_known_profile(world, clouds, link_methods, section.get("segments", []), tie,
+                                                 section.get("name", "section"))
     pts = np.vstack([apply(w, c.points) for w, c in zip(world, clouds)])
     qual = np.concatenate([c.quality for c in clouds])
     step = params["step_mm"] * 1e-3
@@ -350,6 +361,7 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
         "missing_fraction_after_ramps": grid.missing_fraction,
         "modelled_fraction": grid.modelled_fraction,
         "ramps": ramp_report,
+        "profile_tie": tie_report,
         "odometry_scale_vs_registration": float(s_fit),
         "odometry_residual_rms_mm": float(np.sqrt(np.mean(resid**2)) * 1e3),
         "odometry_residual_max_mm": float(np.abs(resid).max() * 1e3),
@@ -370,7 +382,7 @@ def calibration_and_rectification(path: str | Path, alpha: float) -> tuple[Stere
 
 def _ramp_model(cfg: dict) -> RampModel:
     return RampModel(min_measured_fraction=cfg["min_measured_fraction"], edge_window_m=cfg["edge_window_mm"] * 1e-3,
-                     top_percentile=cfg["top_percentile"])
+                     top_percentile=cfg["top_percentile"], plate=cfg["plate"])
 
 
 def section_clouds(campaign, section: str, calibration_json: str | Path, params: dict,
@@ -429,8 +441,10 @@ def section_road(campaign, section: str, clouds: list[PairCloud], calibration_js
     relative, reg_report = register_pairs([p.left for p in pairs], clouds, params["registration"],
                                           np.random.default_rng(seed), odo,
                                           campaign.sections[section].get("segments", []))
-    grid, poses, report = build_road(clouds, relative, odo, campaign.sections[section], params["interpolation"],
-                                     _ramp_model(params["ramp_model"]), rig_centre_in_left(calib))
+    grid, poses, report = build_road(clouds, relative, odo, {"name": section, **campaign.sections[section]},
+                                     params["interpolation"], _ramp_model(params["ramp_model"]),
+                                     rig_centre_in_left(calib), [link["method"] for link in reg_report],
+                                     ProfileTie.from_config(params["registration"]["profile_tie"]))
     grid.meta.update({"section": section, "measurement_id": m.id, "instrument": "stereo_rig", "source": str(m.path)})
     report["links_dead_reckoned"] = sum(1 for link in reg_report if link["method"] == "odometry")
     return grid, poses, report, reg_report

@@ -384,6 +384,17 @@ properties:
           ransac_iterations: {type: integer, minimum: 10, default: 500, description: RANSAC draws.}
           min_inliers: {type: integer, minimum: 3, default: 20, description: A pair with fewer inliers fails registration.}
           refine_max_slope_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 5.0, description: "The dense refinement of a link's height and tilt uses overlap points whose local surface is within this angle of level: on steeper relief the forward- and backward-looking views disagree (docs/stereo.md)."}
+          profile_tie:
+            type: object
+            description: "Each run of feature-registered pairs after a dead-reckoned gap is moved rigidly (heave, pitch, roll, with everything chained after it) to put the mean plane of its points on segments without a rise_m onto the level the rises before them add up to (docs/stereo.md). The in-plane errors stay."
+            additionalProperties: false
+            default: {}
+            properties:
+              enabled: {type: boolean, default: true, description: Off keeps the chained poses (a road whose grade after a gap the layout does not state).}
+              margin_mm: {type: number, minimum: 0, default: 20, description: Points are taken this far inside a level segment's ends.}
+              min_points: {type: integer, minimum: 3, default: 2000, description: A run with fewer points on level segments is left as chained.}
+              max_heave_mm: {type: number, exclusiveMinimum: 0, default: 50, description: A larger height correction means the layout and the measurement disagree (the rule fails naming the pairs).}
+              max_tilt_deg: {type: number, exclusiveMinimum: 0, maximum: 45, default: 3, description: Same for the pitch or roll correction.}
       interpolation:
         type: object
         description: Capped inverse-distance weighting of the merged clouds onto the road grid.
@@ -401,6 +412,10 @@ properties:
           min_measured_fraction: {type: number, minimum: 0, maximum: 1, default: 0.5, description: A ramp measured on less than this share is modelled entirely.}
           edge_window_mm: {type: number, exclusiveMinimum: 0, default: 30, description: Measured road on each side that sets the plate's end levels.}
           top_percentile: {type: number, minimum: 0, maximum: 100, default: 75, description: Percentile of the edge heights taken as the level (sett tops on a paving edge).}
+          plate:
+            enum: [ruled, lanes]
+            default: ruled
+            description: "ruled: each plate edge a straight line across the road fitted to the lanes' edge levels, the plate straight between them (a stiff plate); lanes: every lane straight between its own edge levels (copies the edge setts' crowns along the plate: the modelled ramps leaned 20-30 mm/m where the true plates are level)."
   road:
     type: object
     description: Road products (subsampling, spectra, ISO 8608 class, IRI, OpenCRG export).
