@@ -55,8 +55,11 @@ properties:
                 type: number
                 description: >
                   Known height change over the segment (a ramp's rise, negative
-                  going down), from a tape measure; lets the stereo stage bridge
-                  a ramp it cannot see.
+                  going down), from a tape measure: the step between the mean
+                  planes of the level segments either side. Segments without it
+                  are taken as level. Lets the stereo stage bridge a ramp it
+                  cannot see and tie what follows to that level
+                  (stereo.registration.profile_tie).
   measurements:
     type: array
     minItems: 1
