@@ -133,9 +133,9 @@ stereo:
     min_inliers: 20
     refine_max_slope_deg: 5.0
     # Pairs after a dead-reckoned gap (the ramp plates) tied to the layout's rises (docs/stereo.md).
-    profile_tie: {enabled: true, margin_mm: 20, min_points: 2000, max_heave_mm: 50, max_tilt_deg: 3}
+    profile_tie: {enabled: true, margin_mm: 20, min_points: 2000, min_extent_mm: 100, max_heave_mm: 50, max_tilt_deg: 3}
   interpolation: {step_mm: 1.0, radius_mm: 1.5, k: 8, power: 2.0}
-  ramp_model: {min_measured_fraction: 0.5, edge_window_mm: 30, top_percentile: 75, plate: ruled}
+  ramp_model: {min_measured_fraction: 0.5, edge_window_mm: 30, top_percentile: 75, plate: ruled, min_edge_span_mm: 100}
 
 road:
   source: auto

@@ -166,7 +166,8 @@ def _crowned_edge_ramp():
 
     The block's edge levels are a level 40 mm plane plus one sett's crown of 6 mm
     over y 0.05-0.15 (half the road's width): a stiff plate rests on a straight
-    line across them, not on each lane's own level.
+    line across them, not on each lane's own level. The floor falls 10 mm/m
+    across, so each edge has its own line.
     """
     dx = 0.001
     x = np.arange(0, 1.0, dx)
@@ -174,6 +175,7 @@ def _crowned_edge_ramp():
     z = np.tile(np.interp(x, [0, 0.3, 0.6, 1.0], [0.0, 0.0, 0.04, 0.04])[:, None], (1, y.size))
     crown = 0.006 * np.clip(1 - np.abs(y - 0.1) / 0.05, 0, 1)
     z[x >= 0.6] += crown[None, :]
+    z[x < 0.3] -= 0.01 * y[None, :]
     z[(x >= 0.3) & (x < 0.6)] = np.nan
     segments = [{"name": "approach", "x_start_m": 0.0, "x_end_m": 0.3, "surface": "floor"},
                 {"name": "on_ramp", "x_start_m": 0.3, "x_end_m": 0.6, "surface": "ramp_plate"},
@@ -192,7 +194,26 @@ def test_ruled_ramp_plate_is_straight_across_where_lanes_copy_the_edge_crowns():
     slope, offset = np.polyfit(y, 0.04 + crown, 1)
     np.testing.assert_allclose(ruled.z[top], offset + slope * y, atol=3e-4)
     assert np.ptp(np.diff(ruled.z[top])) < 1e-9  # straight across
+    bottom = np.searchsorted(x, 0.3)  # the plate's first row, at the floor's edge
+    np.testing.assert_allclose(ruled.z[bottom], -0.01 * y, atol=2e-4)
     floor_slope, block_slope = rep[0]["edge_cross_slope_mm_per_m"]
-    assert abs(floor_slope) < 1e-6 and block_slope == pytest.approx(slope * 1e3, rel=1e-3)
+    assert floor_slope == pytest.approx(-10.0, rel=1e-3) and block_slope == pytest.approx(slope * 1e3, rel=1e-3)
+    assert rep[0]["plate"] == "ruled"
     with pytest.raises(ValueError, match="plate"):
         RampModel(plate="bent")
+
+
+def test_ruled_ramp_plate_stays_within_the_measured_lanes_and_falls_back_to_lanes():
+    g, segments, x, y, crown = _crowned_edge_ramp()
+    z = g.z.copy()
+    z[:, y > 0.15] = np.nan  # the rig saw the road's left part only
+    ruled, rep = complete_ramps(RoadGrid(z, g.dx, g.dy, g.x0, g.y0), segments, RampModel(plate="ruled"))
+    ramp = (x >= 0.3) & (x < 0.6)
+    assert np.isnan(ruled.z[np.ix_(ramp, y > 0.15)]).all()  # no plate drawn where neither edge was seen
+    assert np.isfinite(ruled.z[np.ix_(ramp, y <= 0.15)]).all()
+    # An edge seen over 50 mm only: its cross slope would be a few lanes' guess, so lane by lane.
+    z[:, y > -0.15] = np.nan
+    lanes, rep = complete_ramps(RoadGrid(z, g.dx, g.dy, g.x0, g.y0), segments, RampModel(plate="ruled"))
+    assert rep[0]["plate"] == "lanes" and rep[0]["edge_cross_slope_mm_per_m"] == [None, None]
+    seen = y <= -0.15
+    np.testing.assert_allclose(lanes.z[np.searchsorted(x, 0.3), seen], -0.01 * y[seen], atol=2e-4)

@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from roadtex.campaign.manifest import load_campaign
 from roadtex.surface.crg import read_crg
 from roadtex.surface.grid import load_npz
 from tests.conftest import REPO
@@ -62,8 +63,16 @@ def test_artefacts(generated):
     assert [x["segment"] for x in tb["ramps"]] == ["on_ramp", "off_ramp"]
     assert all(x["modelled_entirely"] for x in tb["ramps"])
     # the block and the exit floor, each after a dead-reckoned ramp, were tied to the layout's rises
-    tied = [t for t in tb["profile_tie"] if t["applied"]]
-    assert tied and all(abs(t["heave_mm"]) < 50 and t["points"] >= 2000 for t in tied)
+    # (the approach levels the frame and is the datum; the test block's floors are short, so their
+    # tilt is not fitted)
+    ties = tb["profile_tie"]
+    assert "datum" in ties[0]["reason"] and abs(ties[0]["level_mm"]) < 1
+    assert len(ties) == 3 and ties[1]["applied"] and ties[2]["applied"] and "tilt" in ties[2]
+    grid = load_npz(r / "stereo" / "trailer_block" / "grid.npz")
+    segments = {g["name"]: g for g in load_campaign(r / "campaign", check_files=False).sections["trailer_block"]["segments"]}
+    for name, level in (("block", segments["on_ramp"]["rise_m"]), ("exit", 0.0)):
+        rows = (grid.x > segments[name]["x_start_m"] + 0.02) & (grid.x < segments[name]["x_end_m"] - 0.02)
+        assert np.nanmean(grid.z[rows]) == pytest.approx(level, abs=1.5e-3), name  # the exit ran 27 mm low untied
     assert load_npz(r / "road" / "trailer_block" / "grid_1mm.npz").modelled_fraction > 0.2
     assert load_npz(r / "road" / "qc_track" / "grid_1mm.npz").modelled_fraction == 0
     acc = pd.read_csv(r / "tables" / "measurement_accuracy.csv").set_index("section")

@@ -26,7 +26,7 @@ from roadtex.stereo import triangulate as tri
 from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
 from roadtex.stereo.flatness import DisparityBias
 from roadtex.stereo.images import load_gray, load_pair
-from roadtex.stereo.profile_tie import ProfileTie, tie_to_known_profile
+from roadtex.stereo.profile_tie import ProfileTie, known_profile, tie_to_known_profile
 from roadtex.stereo.interpolate import grid_from_points
 from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, refine_out_of_plane, road_frame
 from roadtex.surface.grid import RoadGrid
@@ -183,21 +183,6 @@ def _points_at_pixels(cloud: PairCloud, pixels: np.ndarray, radius_px: float) ->
     return pts, ok
 
 
-def known_profile(segments: list[dict], x: np.ndarray) -> np.ndarray:
-    """Road height change from the section start implied by the segments' known rises.
-
-    Linear within a segment that states ``rise_m``, flat elsewhere: the geometry a
-    user measures with a tape (ramp heights), not a measurement of the texture.
-    """
-    z = np.zeros_like(np.asarray(x, dtype=np.float64))
-    for seg in segments:
-        if seg.get("rise_m") is None:
-            continue
-        frac = np.clip((x - seg["x_start_m"]) / (seg["x_end_m"] - seg["x_start_m"]), 0.0, 1.0)
-        z = z + seg["rise_m"] * frac
-    return z
-
-
 def _up_in_camera(cloud: PairCloud) -> np.ndarray | None:
     """Road normal (towards the camera) in a pair's camera frame, or None without points."""
     if cloud.points.shape[0] < _MIN_PLANE_POINTS:
@@ -322,7 +307,7 @@ def build_road(clouds: list[PairCloud], relative: list[np.ndarray], odometry_m: 
     tie_report = []
     if tie is not None and link_methods is not None:
         world, tie_report = tie_to_known_profile(world, clouds, link_methods, section.get("segments", []), tie,
-                                                 section.get("name", "section"))
+                                                 section.get("name", "section"), frame_pair=first)
     pts = np.vstack([apply(w, c.points) for w, c in zip(world, clouds)])
     qual = np.concatenate([c.quality for c in clouds])
     step = params["step_mm"] * 1e-3
@@ -382,7 +367,8 @@ def calibration_and_rectification(path: str | Path, alpha: float) -> tuple[Stere
 
 def _ramp_model(cfg: dict) -> RampModel:
     return RampModel(min_measured_fraction=cfg["min_measured_fraction"], edge_window_m=cfg["edge_window_mm"] * 1e-3,
-                     top_percentile=cfg["top_percentile"], plate=cfg["plate"])
+                     top_percentile=cfg["top_percentile"], plate=cfg["plate"],
+                     min_edge_span_m=cfg["min_edge_span_mm"] * 1e-3)
 
 
 def section_clouds(campaign, section: str, calibration_json: str | Path, params: dict,

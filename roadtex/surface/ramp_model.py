@@ -11,8 +11,9 @@ A plate is stiff: across the road each of its edges is a straight line, fitted
 to the lanes' edge levels (``plate: ruled``), and the plate runs straight from
 one edge line to the other. Following every lane's own edge level
 (``plate: lanes``) copies the crowns of the block's edge setts along the whole
-plate: on the study's trailer block the modelled ramps then leaned across by
-20-30 mm/m about the wheel's track where the true plates are level.
+plate (docs/stereo.md measures what that made of the study's ramps). A ruled
+plate is only drawn across the lanes where both edges have levels; with too
+little of the road's width measured at an edge it falls back to lanes.
 This reproduces the study's hand-made smooth ramps on purpose; the diagnosis
 stage measures what that assumption costs.
 """
@@ -26,8 +27,6 @@ import numpy as np
 from roadtex.surface.grid import RoadGrid
 
 PLATES = ("ruled", "lanes")
-# A straight edge line needs lanes with data spread across the road.
-_MIN_EDGE_LANES = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +49,10 @@ class RampModel:
         ``ruled``: each edge a straight line across the road (least squares
         over the lanes with data), the plate straight between them; ``lanes``:
         every lane straight between its own edge levels.
+    min_edge_span_m : float
+        A ruled edge needs lane levels spanning at least this across the
+        road (a short span leaves its cross slope to a few lanes' noise);
+        otherwise the segment is modelled lane by lane.
     """
 
     surfaces: tuple = ("ramp_plate",)
@@ -57,6 +60,7 @@ class RampModel:
     edge_window_m: float = 0.03
     top_percentile: float = 75.0
     plate: str = "ruled"
+    min_edge_span_m: float = 0.1
 
     def __post_init__(self):
         if self.plate not in PLATES:
@@ -73,19 +77,14 @@ def _edge_level(z: np.ndarray, sel: np.ndarray, percentile: float) -> np.ndarray
     return out
 
 
-def _edge_fit(level: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
-    """Offset and cross slope (m/m) of the straight line through a plate edge's lane levels."""
+def _edge_fit(level: np.ndarray, y: np.ndarray, min_span_m: float) -> tuple[float, float, float, float] | None:
+    """Offset and cross slope (m/m) of the straight line through a plate edge's lane levels, and the
+    span of lanes it rests on (y from, to); None when those lanes span less than ``min_span_m``."""
     ok = np.isfinite(level)
-    if ok.sum() < _MIN_EDGE_LANES:
+    if not ok.any() or np.ptp(y[ok]) < min_span_m:
         return None
     slope, offset = np.polyfit(y[ok], level[ok], 1)
-    return float(offset), float(slope)
-
-
-def _edge_line(level: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """A plate edge's straight line across the road (NaN everywhere if too few lanes have a level)."""
-    fit = _edge_fit(level, y)
-    return np.full(y.shape, np.nan) if fit is None else fit[0] + fit[1] * y
+    return float(offset), float(slope), float(y[ok].min()), float(y[ok].max())
 
 
 def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = RampModel()) -> tuple[RoadGrid, list[dict]]:
@@ -105,7 +104,9 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
         Copy with ramp segments completed and ``modelled`` set there.
     report : list of dict
         Per ramp segment: measured fraction, whether it was modelled entirely,
-        nodes modelled and the plate's end levels.
+        nodes modelled, the plate's end levels, the plate drawn (``ruled`` or
+        ``lanes``) and the cross slopes of its two edge lines
+        (``edge_cross_slope_mm_per_m``, None for an edge too narrowly measured).
     """
     z = grid.z.copy()
     modelled = grid.modelled.copy()
@@ -125,9 +126,13 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
         z1 = _edge_level(z, after, model.top_percentile)
         # The edges' cross slopes are reported either way: a lean of the plate is what the
         # wheel's overturning moment feels.
-        slopes = [None if f is None else f[1] * 1e3 for f in (_edge_fit(z0, grid.y), _edge_fit(z1, grid.y))]
-        if model.plate == "ruled":
-            z0, z1 = _edge_line(z0, grid.y), _edge_line(z1, grid.y)
+        fits = [_edge_fit(z0, grid.y, model.min_edge_span_m), _edge_fit(z1, grid.y, model.min_edge_span_m)]
+        plate_used = model.plate if all(f is not None for f in fits) else "lanes"
+        if plate_used == "ruled":
+            # Only across the lanes both edge lines rest on: beyond them the plate would be a guess.
+            lo, hi = max(fits[0][2], fits[1][2]), min(fits[0][3], fits[1][3])
+            span = (grid.y >= lo) & (grid.y <= hi)
+            z0, z1 = (np.where(span, f[0] + f[1] * grid.y, np.nan) for f in fits)
         s = (x[inside] - seg["x_start_m"]) / (seg["x_end_m"] - seg["x_start_m"])
         plate = z0[None, :] + s[:, None] * (z1 - z0)[None, :]
         target = np.ones_like(z[inside], dtype=bool) if whole else ~np.isfinite(z[inside])
@@ -143,7 +148,8 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
             "nodes_modelled": int(target.sum()),
             "level_start_m": float(np.nanmedian(z0)) if np.isfinite(z0).any() else None,
             "level_end_m": float(np.nanmedian(z1)) if np.isfinite(z1).any() else None,
-            "edge_cross_slope_mm_per_m": slopes,
+            "plate": plate_used,
+            "edge_cross_slope_mm_per_m": [None if f is None else f[1] * 1e3 for f in fits],
         })
     out = RoadGrid(z, grid.dx, grid.dy, grid.x0, grid.y0, modelled,
                    {**grid.meta, "ramp_model": dataclasses.asdict(model)})

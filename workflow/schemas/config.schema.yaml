@@ -386,13 +386,14 @@ properties:
           refine_max_slope_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 5.0, description: "The dense refinement of a link's height and tilt uses overlap points whose local surface is within this angle of level: on steeper relief the forward- and backward-looking views disagree (docs/stereo.md)."}
           profile_tie:
             type: object
-            description: "Each run of feature-registered pairs after a dead-reckoned gap is moved rigidly (heave, pitch, roll, with everything chained after it) to put the mean plane of its points on segments without a rise_m onto the level the rises before them add up to (docs/stereo.md). The in-plane errors stay."
+            description: "Each run of feature-registered pairs after a dead-reckoned gap (after the run the road frame is levelled on) is moved rigidly (heave, pitch, roll about the centre of its points on level segments, with everything chained after it) to put the mean plane of its points on segments without a rise_m onto the level the rises before them add up to (docs/stereo.md). The in-plane errors stay."
             additionalProperties: false
             default: {}
             properties:
               enabled: {type: boolean, default: true, description: Off keeps the chained poses (a road whose grade after a gap the layout does not state).}
               margin_mm: {type: number, minimum: 0, default: 20, description: Points are taken this far inside a level segment's ends.}
               min_points: {type: integer, minimum: 3, default: 2000, description: A run with fewer points on level segments is left as chained.}
+              min_extent_mm: {type: number, exclusiveMinimum: 0, default: 100, description: "A run whose points on level segments span less than this along or across the road is tied in height only (a narrow strip leaves its tilt undetermined)."}
               max_heave_mm: {type: number, exclusiveMinimum: 0, default: 50, description: A larger height correction means the layout and the measurement disagree (the rule fails naming the pairs).}
               max_tilt_deg: {type: number, exclusiveMinimum: 0, maximum: 45, default: 3, description: Same for the pitch or roll correction.}
       interpolation:
@@ -415,7 +416,8 @@ properties:
           plate:
             enum: [ruled, lanes]
             default: ruled
-            description: "ruled: each plate edge a straight line across the road fitted to the lanes' edge levels, the plate straight between them (a stiff plate); lanes: every lane straight between its own edge levels (copies the edge setts' crowns along the plate: the modelled ramps leaned 20-30 mm/m where the true plates are level)."
+            description: "ruled: each plate edge a straight line across the road fitted to the lanes' edge levels, the plate straight between them across the lanes both edges have levels for (a stiff plate); lanes: every lane straight between its own edge levels (copies the edge setts' crowns along the plate: the modelled ramps leaned 20-30 mm/m where the true plates are level)."
+          min_edge_span_mm: {type: number, exclusiveMinimum: 0, default: 100, description: "A ruled edge needs lane levels spanning at least this across the road; otherwise the ramp is modelled lane by lane."}
   road:
     type: object
     description: Road products (subsampling, spectra, ISO 8608 class, IRI, OpenCRG export).
