@@ -217,3 +217,20 @@ def test_ruled_ramp_plate_stays_within_the_measured_lanes_and_falls_back_to_lane
     assert rep[0]["plate"] == "lanes" and rep[0]["edge_cross_slope_mm_per_m"] == [None, None]
     seen = y <= -0.15
     np.testing.assert_allclose(lanes.z[np.searchsorted(x, 0.3), seen], -0.01 * y[seen], atol=2e-4)
+
+
+def test_a_stated_lean_is_the_plates_and_it_meets_a_leaning_edge_with_a_step():
+    """The layout says the plate is level (a spirit level on it): both edge lines are level, at the
+    lanes' mean edge heights, though the block's edge crowns lean them."""
+    g, segments, x, y, crown = _crowned_edge_ramp()
+    stated = [dict(s, cross_slope_m_per_m=0.0) if s["surface"] == "ramp_plate" else s for s in segments]
+    out, rep = complete_ramps(g, stated, RampModel(plate="ruled"))
+    top, bottom = np.searchsorted(x, 0.6) - 1, np.searchsorted(x, 0.3)
+    np.testing.assert_allclose(out.z[top], np.mean(0.04 + crown), atol=3e-4)
+    np.testing.assert_allclose(out.z[bottom], np.mean(-0.01 * y), atol=2e-4)
+    assert rep[0]["cross_slope_stated"] and rep[0]["edge_cross_slope_mm_per_m"] == [0.0, 0.0]
+    leaning = [dict(s, cross_slope_m_per_m=0.02) if s["surface"] == "ramp_plate" else s for s in segments]
+    out, rep = complete_ramps(g, leaning, RampModel(plate="ruled"))
+    assert np.allclose(np.diff(out.z[top]) / g.dy, 0.02) and rep[0]["edge_cross_slope_mm_per_m"] == [20.0, 20.0]
+    _, rep = complete_ramps(g, segments, RampModel(plate="ruled"))
+    assert not rep[0]["cross_slope_stated"]

@@ -60,6 +60,15 @@ properties:
                   are taken as level. Lets the stereo stage bridge a ramp it
                   cannot see and tie what follows to that level
                   (stereo.registration.profile_tie).
+              cross_slope_m_per_m:
+                type: number
+                minimum: -1
+                maximum: 1
+                description: >
+                  Known lean across the segment (height gained per metre
+                  towards +y), from a spirit level: a ramp the stereo stage
+                  models gets this lean instead of the one its edges' lines
+                  would give.
   measurements:
     type: array
     minItems: 1

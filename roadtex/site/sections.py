@@ -120,6 +120,7 @@ class Segment:
     x_end_m: float
     surface: str
     rise_m: float | None = None
+    cross_slope_m_per_m: float | None = None
 
 
 class Section:
@@ -162,7 +163,9 @@ class Section:
             "length_m": float(self.length_m),
             "width_m": float(self.width_m),
             "segments": [{"name": s.name, "x_start_m": float(s.x_start_m), "x_end_m": float(s.x_end_m),
-                          "surface": s.surface, **({} if s.rise_m is None else {"rise_m": float(s.rise_m)})}
+                          "surface": s.surface, **({} if s.rise_m is None else {"rise_m": float(s.rise_m)}),
+                          **({} if s.cross_slope_m_per_m is None
+                             else {"cross_slope_m_per_m": float(s.cross_slope_m_per_m)})}
                          for s in self.segments],
         }
 
@@ -250,7 +253,10 @@ class TrailerBlock(Section):
         self.surface, self.ramp_texture, self.floor_texture = surface, ramp_texture, floor_texture
         ends = (0.0, self.x_on, self.x_block, self.x_off, self.x_exit, self.length_m)
         rises = (None, block_height_m, None, -block_height_m, None)
-        self.segments = [Segment(name, ends[k], ends[k + 1], surface, rises[k])
+        # The plates are laid level across, as a spirit level on them says: the layout states it
+        # (a lean the measured world hides, effect ramp_cross_slope, is what its builder missed).
+        leans = tuple(None if r is None else 0.0 for r in rises)
+        self.segments = [Segment(name, ends[k], ends[k + 1], surface, rises[k], leans[k])
                          for k, (name, surface) in enumerate(self.LAYOUT)]
 
     def evaluate(self, x, y, step_m, heights=True, sampler=None):

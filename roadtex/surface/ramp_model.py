@@ -9,7 +9,10 @@ them. The result is flagged ``modelled`` in the grid.
 
 A plate is stiff: across the road each of its edges is a straight line, fitted
 to the lanes' edge levels (``plate: ruled``), and the plate runs straight from
-one edge line to the other. Following every lane's own edge level
+one edge line to the other. Where the layout states the segment's lean across
+(``cross_slope_m_per_m``, a spirit-level figure), both lines have that slope
+and only their heights are fitted: the plate then meets a block edge that
+leans otherwise with a step, as a level plate laid against it does. Following every lane's own edge level
 (``plate: lanes``) copies the crowns of the block's edge setts along the whole
 plate (docs/stereo.md measures what that made of the study's ramps). A ruled
 plate is only drawn across the lanes where both edges have levels; with too
@@ -77,13 +80,18 @@ def _edge_level(z: np.ndarray, sel: np.ndarray, percentile: float) -> np.ndarray
     return out
 
 
-def _edge_fit(level: np.ndarray, y: np.ndarray, min_span_m: float) -> tuple[float, float, float, float] | None:
+def _edge_fit(level: np.ndarray, y: np.ndarray, min_span_m: float,
+              slope: float | None = None) -> tuple[float, float, float, float] | None:
     """Offset and cross slope (m/m) of the straight line through a plate edge's lane levels, and the
-    span of lanes it rests on (y from, to); None when those lanes span less than ``min_span_m``."""
+    span of lanes it rests on (y from, to); None when those lanes span less than ``min_span_m``.
+    With ``slope`` (the layout's) only the offset is fitted."""
     ok = np.isfinite(level)
     if not ok.any() or np.ptp(y[ok]) < min_span_m:
         return None
-    slope, offset = np.polyfit(y[ok], level[ok], 1)
+    if slope is None:
+        slope, offset = np.polyfit(y[ok], level[ok], 1)
+    else:
+        offset = float(np.mean(level[ok] - slope * y[ok]))
     return float(offset), float(slope), float(y[ok].min()), float(y[ok].max())
 
 
@@ -95,7 +103,8 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
     grid : RoadGrid
     segments : list of dict
         The section's segments from the campaign manifest (``name``,
-        ``x_start_m``, ``x_end_m``, ``surface``).
+        ``x_start_m``, ``x_end_m``, ``surface``, optional
+        ``cross_slope_m_per_m``).
     model : RampModel
 
     Returns
@@ -105,8 +114,9 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
     report : list of dict
         Per ramp segment: measured fraction, whether it was modelled entirely,
         nodes modelled, the plate's end levels, the plate drawn (``ruled`` or
-        ``lanes``) and the cross slopes of its two edge lines
-        (``edge_cross_slope_mm_per_m``, None for an edge too narrowly measured).
+        ``lanes``), whether the layout's lean was used (``cross_slope_stated``)
+        and the cross slopes of its two edge lines (``edge_cross_slope_mm_per_m``,
+        None for an edge too narrowly measured).
     """
     z = grid.z.copy()
     modelled = grid.modelled.copy()
@@ -126,7 +136,11 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
         z1 = _edge_level(z, after, model.top_percentile)
         # The edges' cross slopes are reported either way: a lean of the plate is what the
         # wheel's overturning moment feels.
-        fits = [_edge_fit(z0, grid.y, model.min_edge_span_m), _edge_fit(z1, grid.y, model.min_edge_span_m)]
+        # A lean the layout states (a spirit level on the plate) is the plate's; only where the
+        # layout is silent does the plate take the lean of the edges it meets.
+        stated = seg.get("cross_slope_m_per_m")
+        fits = [_edge_fit(z0, grid.y, model.min_edge_span_m, stated),
+                _edge_fit(z1, grid.y, model.min_edge_span_m, stated)]
         plate_used = model.plate if all(f is not None for f in fits) else "lanes"
         if plate_used == "ruled":
             # Only across the lanes both edge lines rest on: beyond them the plate would be a guess.
@@ -149,6 +163,7 @@ def complete_ramps(grid: RoadGrid, segments: list[dict], model: RampModel = Ramp
             "level_start_m": float(np.nanmedian(z0)) if np.isfinite(z0).any() else None,
             "level_end_m": float(np.nanmedian(z1)) if np.isfinite(z1).any() else None,
             "plate": plate_used,
+            "cross_slope_stated": stated is not None and plate_used == "ruled",
             "edge_cross_slope_mm_per_m": [None if f is None else f[1] * 1e3 for f in fits],
         })
     out = RoadGrid(z, grid.dx, grid.dy, grid.x0, grid.y0, modelled,
