@@ -1,6 +1,7 @@
 """The virtual test site: ISO class, texture statistics, geometry and determinism."""
 
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
@@ -108,12 +109,17 @@ def test_trailer_block_ramps_are_under_ten_degrees(site):
         assert np.degrees(np.arctan(slope)) == pytest.approx(SITE["trailer_block"]["ramp_angle_deg"], abs=0.3)
         assert np.degrees(np.arctan(slope)) < 10
         assert (lab[sel] == RAMP).all()
-        # Level across, as the layout states (a spirit level on the plate).
+        # Laid level across (a lean is the measured world's effect ramp_cross_slope).
         across = np.polyfit(y, z[sel].mean(axis=0) - z[sel].mean(), 1)[0]
-        assert abs(across) < 1e-3 and s.cross_slope_m_per_m == 0.0
+        assert abs(across) < 1e-3
     assert s.x_end_m < tb.length_m
-    layout = {g["name"]: g for g in tb.describe()["segments"]}
-    assert layout["on_ramp"]["cross_slope_m_per_m"] == 0.0 and "cross_slope_m_per_m" not in layout["block"]
+    # A lean the segment states goes into the layout (the generated one states none).
+    assert "cross_slope_m_per_m" not in tb.describe()["segments"][1]
+    stated = copy.copy(tb)
+    stated.segments = [dataclasses.replace(g, cross_slope_m_per_m=0.0) if g.rise_m is not None else g
+                       for g in tb.segments]
+    layout = stated.describe()["segments"]
+    assert layout[3]["cross_slope_m_per_m"] == 0.0 and "cross_slope_m_per_m" not in layout[2]
 
 
 def test_concrete_block_is_flat_and_finely_textured(site):

@@ -253,10 +253,10 @@ class TrailerBlock(Section):
         self.surface, self.ramp_texture, self.floor_texture = surface, ramp_texture, floor_texture
         ends = (0.0, self.x_on, self.x_block, self.x_off, self.x_exit, self.length_m)
         rises = (None, block_height_m, None, -block_height_m, None)
-        # The plates are laid level across, as a spirit level on them says: the layout states it
-        # (a lean the measured world hides, effect ramp_cross_slope, is what its builder missed).
-        leans = tuple(None if r is None else 0.0 for r in rises)
-        self.segments = [Segment(name, ends[k], ends[k + 1], surface, rises[k], leans[k])
+        # The layout states the ramps' rises (a tape measure), not their lean across: stating them
+        # level moves the default study's diagnosis onto a residual it cannot yet name
+        # (docs/diagnosis.md, Next), so the modelled plates take their edges' lean.
+        self.segments = [Segment(name, ends[k], ends[k + 1], surface, rises[k])
                          for k, (name, surface) in enumerate(self.LAYOUT)]
 
     def evaluate(self, x, y, step_m, heights=True, sampler=None):
