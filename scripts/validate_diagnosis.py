@@ -26,7 +26,7 @@ with log_to(snakemake.log[0]) as log:
         p = snakemake.params
         # Over the tread's width about the track: what the tyre stands on.
         tread = TyreParams.from_config({**p.tyre, "resolution": p.tyre_resolution}).tread_width_m
-        road = road_differences(inp.truth_surface, inp.road_grid, inp.baseline, reports["macro"],
+        road = road_differences(inp.truth_surface, inp.road_grid, inp.baseline_meta, reports["macro"],
                                 p.cross_slope_surfaces, 0.5 * tread)
         log.info("the road's modelled ramps lack a cross slope of %s mm/m", road["ramp_cross_slope"])
     table = score_diagnosis(effects, reports, road)

@@ -72,6 +72,10 @@ def _mutate(path, value):
     (("measurements", 0, "file"), "missing.crg", "measurements[0].file"),
     (("measurements", 0, "file"), "truth/scan.crg", "measurements[0].file"),
     (("sections", "track", "segments", 0, "x_end_m"), -1.0, "sections.track.segments[0]"),
+    # a lean written in mm/m where m/m is asked for
+    (("sections", "track", "segments", 0, "cross_slope_m_per_m"), 20.0,
+     "sections.track.segments[0].cross_slope_m_per_m"),
+    (("sections", "track", "segments", 0, "rise_m"), "60 mm", "sections.track.segments[0].rise_m"),
 ])
 def test_bad_manifest_names_file_and_field(tmp_path, path, value, field):
     root = make_campaign(tmp_path / "c", _mutate(path, value))

@@ -133,10 +133,10 @@ def test_the_road_difference_reads_its_files_and_names_a_run_without_its_track(t
     save_npz(RoadGrid(0.0 * X, 1e-3, 1e-3, 0.0, -0.2), tmp_path / "truth.npz")
     save_npz(RoadGrid(np.where(X < 0.7, 0.01, 0.0) * Y, 1e-3, 1e-3, 0.0, -0.2), tmp_path / "grid.npz")
     paths = write_run(tmp_path, series, {**meta, "track_y_m": 0.0, "levelling": None})
-    d = road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", paths, {"uncovered_segments": ["off_ramp"]},
+    d = road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", paths[1], {"uncovered_segments": ["off_ramp"]},
                          ["ramp_plate"], 0.1)
     # The off-ramp the runs did not cover is left out; the on-ramp lacks -10 mm/m.
     assert d == {"ramp_cross_slope": {"on_ramp": pytest.approx(-10.0, abs=1e-6)}}
     bad = write_run(tmp_path, series, meta, "notrack")
     with pytest.raises(InputError, match="notrack.json: track_y_m"):
-        road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", bad, {}, ["ramp_plate"], 0.1)
+        road_differences(tmp_path / "truth.npz", tmp_path / "grid.npz", bad[1], {}, ["ramp_plate"], 0.1)

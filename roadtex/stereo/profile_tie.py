@@ -35,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from roadtex.errors import InputError
 from roadtex.stereo.registration import apply
@@ -128,9 +129,8 @@ def _on_level_segments(points: np.ndarray, segments: list[dict], margin_m: float
 def _mean_plane(x: np.ndarray, y: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, float]:
     """Least-squares ``dz = a + b x + c y`` (x, y centred) and its residual rms.
 
-    Not trimmed: a paving's joints are part of its mean plane (on the study's
-    block a fit without them lifted the tied block by 2.5 mm against the
-    truth's mean plane; docs/stereo.md).
+    Not trimmed: a paving's joints are part of its mean plane (a fit without
+    them lifts a paving's level by millimetres; docs/stereo.md).
     """
     design = np.column_stack([np.ones_like(x), x, y])
     coef = np.linalg.lstsq(design, dz, rcond=None)[0]
@@ -138,16 +138,9 @@ def _mean_plane(x: np.ndarray, y: np.ndarray, dz: np.ndarray) -> tuple[np.ndarra
 
 
 def _levelling(b: float, c: float) -> np.ndarray:
-    """Rotation taking the normal of ``z = b x + c y`` onto +z (the smallest rotation, Rodrigues)."""
+    """Rotation taking the normal of ``z = b x + c y`` onto +z (the smallest such rotation)."""
     n = np.array([-b, -c, 1.0]) / np.sqrt(1.0 + b * b + c * c)
-    axis = np.cross(n, [0.0, 0.0, 1.0])
-    s, cos = np.linalg.norm(axis), n[2]
-    # A level plane's normal is +z already; below this the axis is round-off.
-    if s < 1e-15:
-        return np.eye(3)
-    k = axis / s
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * kx + (1 - cos) * kx @ kx
+    return Rotation.align_vectors([[0.0, 0.0, 1.0]], [n])[0].as_matrix()
 
 
 def _run_plane(world, clouds, run: list[int], segments: list[dict], tie: ProfileTie,

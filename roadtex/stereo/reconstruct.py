@@ -26,8 +26,8 @@ from roadtex.stereo import triangulate as tri
 from roadtex.stereo.calibration import StereoCalibration, rectify, rectify_pair
 from roadtex.stereo.flatness import DisparityBias
 from roadtex.stereo.images import load_gray, load_pair
-from roadtex.stereo.profile_tie import ProfileTie, known_profile, tie_to_known_profile
 from roadtex.stereo.interpolate import grid_from_points
+from roadtex.stereo.profile_tie import ProfileTie, known_profile, tie_to_known_profile
 from roadtex.stereo.registration import RigidFit, apply, chain, ransac_rigid, refine_out_of_plane, road_frame
 from roadtex.surface.grid import RoadGrid
 from roadtex.surface.ramp_model import RampModel, complete_ramps

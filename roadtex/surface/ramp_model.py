@@ -12,9 +12,10 @@ to the lanes' edge levels (``plate: ruled``), and the plate runs straight from
 one edge line to the other. Where the layout states the segment's lean across
 (``cross_slope_m_per_m``, a spirit-level figure), both lines have that slope
 and only their heights are fitted: the plate then meets a block edge that
-leans otherwise with a step, as a level plate laid against it does. Following every lane's own edge level
-(``plate: lanes``) copies the crowns of the block's edge setts along the whole
-plate (docs/stereo.md measures what that made of the study's ramps). A ruled
+leans otherwise with a step, as a level plate laid against it does.
+Following every lane's own edge level (``plate: lanes``) copies the crowns of
+the block's edge setts along the whole plate (docs/stereo.md measures what
+that made of the study's ramps). A ruled
 plate is only drawn across the lanes where both edges have levels; with too
 little of the road's width measured at an edge it falls back to lanes.
 This reproduces the study's hand-made smooth ramps on purpose; the diagnosis

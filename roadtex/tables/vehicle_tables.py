@@ -257,8 +257,8 @@ def table4_trailer_vs_measured(runs: Mapping, measured: list, params: Mapping | 
     return df
 
 
-def load_run(series_path, meta_path) -> tuple[pd.DataFrame, dict]:
-    """Read a run's series (Parquet) and metadata (JSON) and check they hold what the tables need.
+def load_run_meta(meta_path) -> dict:
+    """Read a run's metadata (JSON) and check it holds what the tables need.
 
     Raises
     ------
@@ -283,12 +283,24 @@ def load_run(series_path, meta_path) -> tuple[pd.DataFrame, dict]:
         for k in ("name", "x_start_m", "x_end_m", "surface"):
             if not isinstance(seg, dict) or k not in seg:
                 raise InputError(meta_path, f"segments[{i}].{k}", "missing from the segment")
+    return meta
+
+
+def load_run(series_path, meta_path) -> tuple[pd.DataFrame, dict]:
+    """Read a run's series (Parquet) and metadata (JSON) and check they hold what the tables need.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the missing or malformed field.
+    """
+    meta = load_run_meta(meta_path)
     try:
         series = pd.read_parquet(series_path)
     except Exception as exc:  # pyarrow raises several unrelated types for a bad file
         raise InputError(series_path, "file", f"not a readable run series Parquet ({exc})") from exc
     per_wheel = WHEEL_COLUMNS + (() if meta["vehicle"] == MEASURED else ("in_contact",))
-    required = [*SERIES_COLUMNS, *(f"{w}_{c}" for w in wheels for c in per_wheel)]
+    required = [*SERIES_COLUMNS, *(f"{w}_{c}" for w in meta["wheels"] for c in per_wheel)]
     for c in required:
         if c not in series.columns:
             raise InputError(series_path, c, "column missing from the run series")
@@ -326,7 +338,7 @@ def write_vehicle_table(df: pd.DataFrame, csv_path, md_path, title: str, notes: 
     write_table(df, csv_path, md_path, title, text)
 
 
-__all__ = ["CHANNELS", "DEFAULT_COMPARE_PARAMS", "DEFAULT_TABLE_PARAMS", "load_run", "method_note", "run_label",
+__all__ = ["CHANNELS", "DEFAULT_COMPARE_PARAMS", "DEFAULT_TABLE_PARAMS", "load_run", "load_run_meta", "method_note", "run_label",
            "speed_table", "table2_tyre_resolution", "table3_road_resolution", "table4_trailer_vs_measured",
            "table5_trailer_vs_1mm", "write_vehicle_table"]
 

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 from roadtex.errors import InputError
 from roadtex.surface.grid import RoadGrid, load_npz
-from roadtex.tables.vehicle_tables import load_run
+from roadtex.tables.vehicle_tables import load_run_meta
 from roadtex.validation.stereo import height_sampler
 
 __all__ = ["COLUMNS", "INHERENT", "MIN_ROAD_CROSS_SLOPE_MM_PER_M", "NAMING", "SIZE_ONLY", "cross_slope_differences",
@@ -168,13 +168,13 @@ def cross_slope_differences(true_grid: RoadGrid, model_grid: RoadGrid, segments:
     return out
 
 
-def road_differences(truth_path, grid_path, baseline_paths, report: Mapping, surfaces: Sequence[str],
+def road_differences(truth_path, grid_path, meta_path, report: Mapping, surfaces: Sequence[str],
                      half_band_m: float) -> dict:
     """``{"ramp_cross_slope": segment -> mm per m}`` for :func:`score_diagnosis`, from the files.
 
     ``truth_path``: the section's true surface (``truth/surfaces/<section>.npz``);
-    ``grid_path``: the road grid the diagnosed run drove; ``baseline_paths``:
-    that run's series and ``run.json`` (its track, segments and levelling);
+    ``grid_path``: the road grid the diagnosed run drove; ``meta_path``:
+    that run's ``run.json`` (its track, segments and levelling);
     ``report``: the macro diagnosis report (its uncovered segments are left
     out: the diagnosis could not fit them).
 
@@ -183,10 +183,10 @@ def road_differences(truth_path, grid_path, baseline_paths, report: Mapping, sur
     InputError
         For a file that is not what it should be, naming it and the field.
     """
-    _, meta = load_run(*baseline_paths)
+    meta = load_run_meta(meta_path)
     track = meta.get("track_y_m")
     if not isinstance(track, (int, float)):
-        raise InputError(baseline_paths[1], "track_y_m", f"the run's lateral track in m, got {track!r}")
+        raise InputError(meta_path, "track_y_m", f"the run's lateral track in m, got {track!r}")
     tilt = (meta.get("levelling") or {}).get("slope_y", 0.0)
     uncovered = set(report.get("uncovered_segments") or [])
     fitted = [s for s in meta["segments"] if s["name"] not in uncovered]

@@ -16,11 +16,11 @@ A :class:`ModelExtension` is a small, serialisable change of one run's model
   = (y - y_track) (s_0 (1 - u) + s_1 u)``, m per m, linear from the
   segment's start to its end and turning the road about the wheel's track
   (the height under the track is kept): a modelled ramp that leans across.
-  The modelled plate's cross slope is its edges' (lane by lane), so a
-  misplaced edge tilts it all the way, most at that edge; the slopes need not
-  vanish at the ends (a slope there leaves a step across against the
-  neighbour, as a plate laid tilted against a level block has; the
-  diagnosis fits one slope per segment, ``s_0 = s_1``);
+  The modelled plate's cross slope is its edges' (their straight lines,
+  roadtex.surface.ramp_model), so a misplaced or leaning edge tilts it all
+  the way; the slopes need not vanish at the ends (a slope there leaves a
+  step across against the neighbour, as a plate laid tilted against a level
+  block has; the diagnosis fits one slope per segment, ``s_0 = s_1``);
 - ``wheel_runout``: a radial run-out of the measured wheel's tyre,
   ``[[a_1, b_1], [a_2, b_2], ...]`` m by wheel order against the wheel
   angle the encoder reads (:mod:`roadtex.vehicle.runout`);

@@ -176,10 +176,7 @@ if GENERATED and (MACRO_PLAN is not None or MICRO_PLAN is not None):
                     # The road's own modelled ramps against the true ones (their lean across).
                     "truth_surface": f"{CAMPAIGN_DIR}/truth/surfaces/{TRAILER_SECTION}.npz",
                     "road_grid": f"results/road/{TRAILER_SECTION}/grid_{MACRO_PLAN['res']}mm.npz",
-                    "baseline": [
-                        f"{MACRO_PLAN['baseline']}/{f}"
-                        for f in ("series.parquet", "run.json")
-                    ],
+                    "baseline_meta": f"{MACRO_PLAN['baseline']}/run.json",
                 }
                 if MACRO_PLAN is not None
                 else {}
